@@ -1,0 +1,188 @@
+"""Joint torques to motor commands: the coupling of the hand and the drives' limits.
+
+Controllers think in joint torques: six for the arm and one for every one of the hand's 24
+joints (`HAND_JOINTS`). The simulation has 26 torque motors (6 UR10 + 20 hand, each named after
+the joint it drives). Four hand joints have no motor: the distal J1 of FF, MF, RF and LF follows
+the middle J2 through a joint equality, and the J2 motor drives the pair. With the coupling
+written as theta_h = V q_h (theta_J1 = theta_J2 = q_J2), virtual work gives the independent
+coordinates' generalised force V^T tau, so the J2 motor must deliver tau_J2 + tau_J1
+(paper Sec. II-E).
+
+`ActuatorMap.ctrl` then divides by the gear and clips to each motor's range, as the real
+drives would, and reports which motors saturated so an episode can measure the fraction of
+saturated commands. Index arrays are built once; a call is a handful of numpy operations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from knifegrip.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class ActuatorMap:
+    """Maps desired joint torques (arm + hand) to the `ctrl` vector of the model's motors.
+
+    Attributes:
+        nu: length of the model's ctrl vector.
+        n_arm: number of arm joints (the first entries of the stacked torque vector).
+        n_hand: number of hand joints.
+        motor_ids: actuator index of each mapped motor.
+        source: index into the stacked torque vector ``[tau_arm, tau_hand]`` of the joint
+            each motor drives.
+        coupled_motor: positions in `motor_ids` of the motors that also carry a follower.
+        coupled_source: index into the stacked torque vector of each follower joint (J1).
+        scale: 1 / (gear * gain) per motor [ctrl per N m].
+        low: lower command limit per motor [ctrl units].
+        high: upper command limit per motor [ctrl units].
+    """
+
+    nu: int
+    n_arm: int
+    n_hand: int
+    motor_ids: np.ndarray
+    source: np.ndarray
+    coupled_motor: np.ndarray
+    coupled_source: np.ndarray
+    scale: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+
+    @classmethod
+    def from_model(
+        cls,
+        model: mujoco.MjModel,
+        *,
+        arm_joints: Sequence[str],
+        hand_joints: Sequence[str],
+        coupled: Mapping[str, str],
+        prefix: str = "",
+    ) -> ActuatorMap:
+        """Resolve the motors of `arm_joints` and `hand_joints` in `model`.
+
+        Every joint gets a motor of the same name (with `prefix`), except the followers in
+        `coupled` (follower -> leader), whose torque is added to the leader's motor.
+
+        Args:
+            model: the compiled simulation model.
+            arm_joints: arm joint names, in the order of the arm torque vector.
+            hand_joints: hand joint names, in the order of the hand torque vector.
+            coupled: follower joint -> leader joint it follows 1:1 (both in `hand_joints`).
+            prefix: prepended to every joint and motor name.
+
+        Raises:
+            ParameterError: a joint or motor is missing, a motor is not a plain torque motor
+                on its joint (joint transmission, fixed gain, no bias, no dynamics), or a
+                coupling names a joint outside `hand_joints`.
+        """
+        joints = [prefix + n for n in (*arm_joints, *hand_joints)]
+        slot = {name: i for i, name in enumerate(joints)}
+        followers = {prefix + f: prefix + lead for f, lead in coupled.items()}
+        for follower, leader in followers.items():
+            if follower not in slot or leader not in slot:
+                raise ParameterError(
+                    f"coupling {follower} -> {leader} names a joint that is not among the "
+                    f"hand joints {list(hand_joints)}."
+                )
+        motor_names = [n for n in joints if n not in followers]
+        motor_ids = np.array([_motor(model, name) for name in motor_names], dtype=int)
+        position = {name: k for k, name in enumerate(motor_names)}
+        torque_per_ctrl = model.actuator_gear[motor_ids, 0] * model.actuator_gainprm[motor_ids, 0]
+        low = np.full(len(motor_ids), -np.inf)
+        high = np.full(len(motor_ids), np.inf)
+        ctrl_lim = model.actuator_ctrllimited[motor_ids].astype(bool)
+        low[ctrl_lim] = model.actuator_ctrlrange[motor_ids[ctrl_lim], 0]
+        high[ctrl_lim] = model.actuator_ctrlrange[motor_ids[ctrl_lim], 1]
+        # The actuator force (= gain * ctrl for a motor) is clipped again to forcerange.
+        gain = model.actuator_gainprm[motor_ids, 0]
+        frc_lim = model.actuator_forcelimited[motor_ids].astype(bool)
+        force_range = model.actuator_forcerange[motor_ids[frc_lim]] / gain[frc_lim, None]
+        low[frc_lim] = np.maximum(low[frc_lim], force_range[:, 0])
+        high[frc_lim] = np.minimum(high[frc_lim], force_range[:, 1])
+        return cls(
+            nu=int(model.nu),
+            n_arm=len(arm_joints),
+            n_hand=len(hand_joints),
+            motor_ids=motor_ids,
+            source=np.array([slot[n] for n in motor_names], dtype=int),
+            coupled_motor=np.array([position[lead] for lead in followers.values()], dtype=int),
+            coupled_source=np.array([slot[f] for f in followers], dtype=int),
+            scale=1.0 / torque_per_ctrl,
+            low=low,
+            high=high,
+        )
+
+    @property
+    def n_motors(self) -> int:
+        """Number of mapped motors."""
+        return len(self.motor_ids)
+
+    def motor_torques(self, arm_tau: np.ndarray, hand_tau: np.ndarray) -> np.ndarray:
+        """Joint torques each motor must deliver, V^T tau, before gear and limits [N m].
+
+        Raises:
+            ParameterError: `arm_tau` or `hand_tau` has the wrong shape.
+        """
+        arm_tau = np.asarray(arm_tau, dtype=float)
+        hand_tau = np.asarray(hand_tau, dtype=float)
+        if arm_tau.shape != (self.n_arm,):
+            raise ParameterError(f"arm_tau must have shape ({self.n_arm},), got {arm_tau.shape}.")
+        if hand_tau.shape != (self.n_hand,):
+            raise ParameterError(f"hand_tau must have shape ({self.n_hand},), got {hand_tau.shape}.")
+        tau = np.concatenate((arm_tau, hand_tau))
+        out = tau[self.source]
+        out[self.coupled_motor] += tau[self.coupled_source]
+        return out
+
+    def ctrl(self, arm_tau: np.ndarray, hand_tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The full `ctrl` vector (nu,) and the saturation mask of the mapped motors.
+
+        Args:
+            arm_tau: desired arm joint torques [N m], in the map's arm-joint order.
+            hand_tau: desired torques on all hand joints [N m], followers included.
+
+        Returns:
+            ``(ctrl, saturated)``: ctrl has length `nu` (actuators outside the map get 0);
+            ``saturated[k]`` is True when motor ``motor_ids[k]`` was clipped to its range.
+
+        Raises:
+            ParameterError: `arm_tau` or `hand_tau` has the wrong shape.
+        """
+        wanted = self.motor_torques(arm_tau, hand_tau) * self.scale
+        clipped = np.clip(wanted, self.low, self.high)
+        ctrl = np.zeros(self.nu)
+        ctrl[self.motor_ids] = clipped
+        return ctrl, clipped != wanted
+
+
+def _motor(model: mujoco.MjModel, name: str) -> int:
+    """Id of the plain torque motor `name` on the joint `name`."""
+    joint_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+    if joint_id < 0:
+        raise ParameterError(f"the model has no joint '{name}'.")
+    act = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+    if act < 0:
+        names = [model.actuator(i).name for i in range(model.nu)]
+        raise ParameterError(f"the model has no motor '{name}'; its actuators are {names}.")
+    plain = (
+        model.actuator_trntype[act] == mujoco.mjtTrn.mjTRN_JOINT
+        and model.actuator_trnid[act, 0] == joint_id
+        and model.actuator_dyntype[act] == mujoco.mjtDyn.mjDYN_NONE
+        and model.actuator_gaintype[act] == mujoco.mjtGain.mjGAIN_FIXED
+        and model.actuator_biastype[act] == mujoco.mjtBias.mjBIAS_NONE
+        and model.actuator_gear[act, 0] * model.actuator_gainprm[act, 0] != 0.0
+    )
+    if not plain:
+        raise ParameterError(
+            f"actuator '{name}' is not a torque motor on joint '{name}' (joint transmission, "
+            "fixed non-zero gain, no bias, no activation dynamics)."
+        )
+    return act
+
+
+__all__ = ["ActuatorMap"]

@@ -1,0 +1,72 @@
+"""The controller's own dynamic model of the robot.
+
+A real controller evaluates the robot's mass matrix, bias forces and Jacobians from a model
+fed with the encoder readings. So does this one: it keeps a private `MjData` (never the
+simulation's) of the same `MjModel` with contacts and equality constraints switched off, writes
+the sensed joint state into it and runs only the position/velocity stages of the pipeline.
+Writing into this private data moves nothing in the simulation.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import mujoco
+import numpy as np
+
+from knifegrip.control.sensing import Reading, SensorLayout
+
+
+class RobotModel:
+    """Mass matrix, bias forces and Jacobians of the robot at a sensed state."""
+
+    def __init__(self, model: mujoco.MjModel, layout: SensorLayout) -> None:
+        self.model = _controller_copy(model)
+        self.data = mujoco.MjData(self.model)
+        self._layout = layout
+        self.nv = self.model.nv
+        self._mass = np.zeros((self.nv, self.nv))
+
+    @property
+    def layout(self) -> SensorLayout:
+        return self._layout
+
+    def update(self, reading: Reading) -> None:
+        """Load the sensed joint state and evaluate kinematics, M and bias forces."""
+        lay, d = self._layout, self.data
+        d.qpos[lay.arm_qpos] = reading.arm_q  # private model state, not the simulation
+        d.qpos[lay.hand_qpos] = reading.hand_q
+        d.qvel[lay.arm_dof] = reading.arm_qd
+        d.qvel[lay.hand_dof] = reading.hand_qd
+        mujoco.mj_fwdPosition(self.model, d)
+        mujoco.mj_fwdVelocity(self.model, d)
+
+    def mass_matrix(self) -> np.ndarray:
+        """Dense joint-space mass matrix (nv x nv), armature included."""
+        mujoco.mj_fullM(self.model, self.data, self._mass)
+        return self._mass
+
+    def bias(self) -> np.ndarray:
+        """Coriolis, centrifugal and gravity forces c(q, qd) (nv,)."""
+        return self.data.qfrc_bias
+
+    def site_jacobian(self, site_id: int) -> np.ndarray:
+        """(6, nv) Jacobian of a site: rows 0-2 linear, 3-5 angular, world frame."""
+        jac = np.zeros((6, self.nv))
+        mujoco.mj_jacSite(self.model, self.data, jac[:3], jac[3:], site_id)
+        return jac
+
+    def point_jacobian(self, point: np.ndarray, body_id: int) -> np.ndarray:
+        """(6, nv) Jacobian of a world point fixed to a body."""
+        jac = np.zeros((6, self.nv))
+        mujoco.mj_jac(self.model, self.data, jac[:3], jac[3:], point, body_id)
+        return jac
+
+
+def _controller_copy(model: mujoco.MjModel) -> mujoco.MjModel:
+    """A copy of the model for control: no contacts, no constraints, same inertias."""
+    m = copy.copy(model)  # MjModel copies are deep
+    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(
+        mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    )
+    return m
