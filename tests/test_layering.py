@@ -1,0 +1,40 @@
+"""The package is layered one way: each layer imports only the layers before it."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "knifegrip"
+ORDER = ["geometry", "planning", "mechanics", "control", "sim"]
+TOP = {"cli", "commands", "report"}
+BASE = {"errors", "__init__"}  # shared by every layer
+
+
+def _layer(module: str) -> str | None:
+    parts = module.split(".")
+    if parts[0] != "knifegrip" or len(parts) < 2:
+        return None
+    return parts[1]
+
+
+def _imports(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            found.add(node.module)
+        elif isinstance(node, ast.Import):
+            found.update(a.name for a in node.names)
+    return found
+
+
+@pytest.mark.parametrize("layer", ORDER)
+def test_layer_imports_only_earlier_layers(layer: str) -> None:
+    allowed = set(ORDER[: ORDER.index(layer) + 1]) | BASE
+    for path in (SRC / layer).glob("*.py"):
+        for module in _imports(path):
+            target = _layer(module)
+            if target is None:
+                continue
+            assert target in allowed, f"{path.name} ({layer}) imports {module}"
