@@ -1,0 +1,79 @@
+"""The `knifegrip` command line.
+
+Every user mistake (a malformed knife file, an unknown knife, a parameter out of range) ends
+as one sentence on stderr and exit status 2; a grasp that fails is a result (exit 1), not a
+crash.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+
+from knifegrip import __version__
+from knifegrip.errors import InputError
+
+EXIT_OK = 0
+EXIT_GRASP_FAILED = 1
+EXIT_BAD_INPUT = 2
+
+
+def _default_gl_backend() -> None:
+    """Offscreen rendering needs a GL backend chosen before mujoco is imported."""
+    if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+        os.environ["MUJOCO_GL"] = "egl"
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # argparse's own usage errors: exit 2 as well
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"knifegrip: error: {message}\n")
+
+
+def _add_contact_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--mu", type=float, default=None, help="knife-finger friction coefficient (default 1.0)")
+    p.add_argument("--mu-board", type=float, default=None, help="knife-board friction (default 0.05)")
+    p.add_argument("--eta", type=float, default=None, help="torsional friction coefficient [m] (default 0.005)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="knifegrip", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"knifegrip {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("knives", help="table of the built-in knives (and knife files) with their mass properties")
+    p.add_argument("--file", action="append", default=[], metavar="F.toml", help="also list this knife file")
+    p.add_argument("--json", action="store_true", help="print a JSON list instead of a table")
+
+    p = sub.add_parser("scene", help="build the scene: export MJCF, render a picture, or open the viewer")
+    p.add_argument("--knife", default="chef", help="built-in knife name or a knife file (.toml)")
+    _add_contact_flags(p)
+    p.add_argument("--export", metavar="scene.xml", help="write the compiled scene as MJCF")
+    p.add_argument("--render", metavar="scene.png", help="render the home pose offscreen to a PNG")
+    p.add_argument("--camera", default="overview", help="camera for --render (overview, side, top, front)")
+    p.add_argument("--view", action="store_true", help="open the interactive viewer")
+
+    p = sub.add_parser("run", help="run an episode and write its outputs")
+    p.add_argument("--knife", default="chef", help="built-in knife name or a knife file (.toml)")
+    _add_contact_flags(p)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="runs/default", help="output directory")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    _default_gl_backend()
+    from knifegrip import commands  # noqa: PLC0415 (mujoco loads after MUJOCO_GL is set)
+
+    try:
+        return commands.dispatch(args)
+    except InputError as err:
+        print(f"knifegrip: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())
