@@ -53,6 +53,7 @@ from typing import Literal
 import mujoco
 import numpy as np
 
+from knifegrip.control.robot_model import load_sensed_state
 from knifegrip.control.sensing import Reading, SensorLayout
 from knifegrip.errors import ParameterError
 from knifegrip.planning.timing import quintic_profile
@@ -333,13 +334,7 @@ class ArmController:
         return jac_s[:, self._arm].T @ w
 
     def _load(self, reading: Reading) -> None:
-        lay, d = self._layout, self._data
-        d.qpos[lay.arm_qpos] = reading.arm_q  # private model state, not the simulation
-        d.qpos[lay.hand_qpos] = reading.hand_q
-        d.qvel[lay.arm_dof] = reading.arm_qd
-        d.qvel[lay.hand_dof] = reading.hand_qd
-        mujoco.mj_fwdPosition(self._model, d)
-        mujoco.mj_fwdVelocity(self._model, d)
+        load_sensed_state(self._model, self._data, self._layout, reading)
 
     def _frame_pose(self) -> tuple[np.ndarray, np.ndarray]:
         d = self._data

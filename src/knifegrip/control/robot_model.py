@@ -33,13 +33,7 @@ class RobotModel:
 
     def update(self, reading: Reading) -> None:
         """Load the sensed joint state and evaluate kinematics, M and bias forces."""
-        lay, d = self._layout, self.data
-        d.qpos[lay.arm_qpos] = reading.arm_q  # private model state, not the simulation
-        d.qpos[lay.hand_qpos] = reading.hand_q
-        d.qvel[lay.arm_dof] = reading.arm_qd
-        d.qvel[lay.hand_dof] = reading.hand_qd
-        mujoco.mj_fwdPosition(self.model, d)
-        mujoco.mj_fwdVelocity(self.model, d)
+        load_sensed_state(self.model, self.data, self._layout, reading)
 
     def mass_matrix(self) -> np.ndarray:
         """Dense joint-space mass matrix (nv x nv), armature included."""
@@ -61,6 +55,19 @@ class RobotModel:
         jac = np.zeros((6, self.nv))
         mujoco.mj_jac(self.model, self.data, jac[:3], jac[3:], point, body_id)
         return jac
+
+
+def load_sensed_state(
+    model: mujoco.MjModel, data: mujoco.MjData, layout: SensorLayout, reading: Reading
+) -> None:
+    """Write the sensed joint state into a controller's PRIVATE data and run the position and
+    velocity stages (kinematics, Jacobians, M, bias). Never pass the simulation's data."""
+    data.qpos[layout.arm_qpos] = reading.arm_q
+    data.qpos[layout.hand_qpos] = reading.hand_q
+    data.qvel[layout.arm_dof] = reading.arm_qd
+    data.qvel[layout.hand_dof] = reading.hand_qd
+    mujoco.mj_fwdPosition(model, data)
+    mujoco.mj_fwdVelocity(model, data)
 
 
 def _controller_copy(model: mujoco.MjModel) -> mujoco.MjModel:
