@@ -106,9 +106,15 @@ def test_knife_contour_antipodal_structure(name: str) -> None:
     for family in found.families:
         for s in (0.0, 0.5, 1.0):
             _assert_antipodal(family.pair_at(s))
-    across = [f for f in found.families if abs(f.first.n1[1]) == pytest.approx(1.0)]
-    # across the handle's height; across the blade's height where the edge is straight
-    assert {(f.first.part1, f.first.part2) for f in across} >= {("handle", "handle"), ("blade", "blade")}
+    across = {(f.first.part1, f.first.part2) for f in found.families if abs(f.first.n1[1]) == pytest.approx(1.0)}
+    if spec.blade.tip == "square":
+        # across the handle's height and across the blade's height (edge parallel to spine)
+        assert across == {("handle", "handle"), ("blade", "blade")}
+    else:
+        # the straight edge rises to the point: no normal of the spine (straight, then
+        # turning toward +x) opposes the edge's, so only the handle has a continuum
+        assert across == {("handle", "handle")} and len(found.families) == 1
+        assert not any("blade" in (p.part1, p.part2) for p in found.pairs)
     if spec.blade.tip == "square" and spec.handle.shape == "oval":
         # the point of the square tip's front edge faces the round butt along the axis
         lengthwise = [p for p in found.pairs if abs(p.n1[0]) == pytest.approx(1.0)]

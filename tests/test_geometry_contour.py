@@ -11,7 +11,7 @@ import pytest
 from knifegrip.geometry import BUILTIN_KNIVES, handle_end, knife_contour, knife_outline, knife_solids, point_p0
 from knifegrip.geometry.knife_spec import KnifeSpec
 from knifegrip.geometry.mass import part_mass_properties
-from knifegrip.geometry.profile import knife_profile
+from knifegrip.geometry.profile import TIP_DROP_FRACTION, knife_profile
 
 NAMES = sorted(BUILTIN_KNIVES)
 
@@ -55,9 +55,11 @@ def test_normals_are_unit_outward_and_match_finite_differences(name: str) -> Non
         np.testing.assert_allclose(np.linalg.norm(normal, axis=1), 1.0, atol=1e-15)
         np.testing.assert_allclose(normal, fd_normal, atol=1e-8)
     # outward: a small step along the normal leaves the region (winding number 0)
+    # (not within 2 mm of a corner: at the sharp point a 0.2 mm step crosses the whole blade)
     contour = knife_contour(spec, samples_per_mm=2)
     poly = knife_contour(spec, samples_per_mm=20).points
-    for p, n in zip(contour.points[::7], contour.normals[::7]):
+    far = np.min(np.linalg.norm(contour.points[:, None, :] - contour.corners[None, :, :], axis=2), axis=1) > 2e-3
+    for p, n in zip(contour.points[far][::7], contour.normals[far][::7]):
         assert _winding(poly, p + 2e-4 * n) == 0 and _winding(poly, p - 2e-4 * n) == 1
 
 
@@ -81,9 +83,11 @@ def test_corners_of_a_pointed_oval_knife() -> None:
     spec = BUILTIN_KNIVES["chef"]
     p = knife_profile(spec)
     # heel (handle bottom meets the blade's step), foot of the step, and the point p0
-    expected = np.array([[0, -p.y_spine], [0, p.y_edge], [p.x_point, p.y_spine]])
+    expected = np.array([[0, -p.y_spine], [0, p.y_edge], [p.x_point, p.y_point]])
     np.testing.assert_allclose(knife_contour(spec).corners, expected, atol=1e-15)
-    np.testing.assert_allclose(point_p0(spec), [p.x_point, p.y_spine, 0])
+    # p0 drops τ = 0.6 of the blade height below the spine: 14 mm below the handle's axis
+    np.testing.assert_allclose(point_p0(spec), [0.200, 0.013 - 0.6 * 0.045, 0], atol=1e-15)
+    assert p.y_point == pytest.approx(p.y_spine - TIP_DROP_FRACTION * spec.blade.height)
     np.testing.assert_allclose(handle_end(spec), [-spec.handle.length, 0, 0])
 
 
@@ -94,16 +98,28 @@ def test_square_tip_point_is_the_front_edge_midpoint() -> None:
     assert len(knife_contour(spec).corners) == 6  # rectangle blade + box handle, step below
 
 
-def test_tip_curve_is_tangent_to_the_edge_and_meets_the_spine_at_an_angle() -> None:
+def test_tip_spine_is_tangent_to_the_spine_and_meets_the_straight_edge_at_an_angle() -> None:
     spec = BUILTIN_KNIVES["chef"]
-    tip = knife_outline(spec).pieces[3]
-    n0, n1 = tip.normal(np.array([0.0, 1.0]))
-    np.testing.assert_allclose(n0, [0, -1], atol=1e-15)  # tangent-continuous with the edge
-    lc = knife_profile(spec).curve_length
+    pieces = knife_outline(spec).pieces
+    edge, tip, spine = pieces[2], pieces[3], pieces[4]  # handle bottom, heel step, then these
+    p = knife_profile(spec)
+    np.testing.assert_allclose(edge.point(np.array([0.0, 1.0])), [[0, p.y_edge], [p.x_point, p.y_point]], atol=1e-15)
+    lc = p.curve_length
     assert lc == pytest.approx(min(0.6 * 0.200, 2.5 * 0.045))
-    np.testing.assert_allclose(n1, np.array([2 * 0.045, -lc]) / np.hypot(2 * 0.045, lc), atol=1e-15)
-    # the edge meets the spine at atan(2 H_b / L_c) = 38.7° for the chef's knife
-    assert np.degrees(np.arctan2(n1[0], -n1[1])) == pytest.approx(38.66, abs=0.01)
+    n_point, n_heel_side = tip.normal(np.array([0.0, 1.0]))  # the tip runs from p0 back
+    np.testing.assert_allclose(n_heel_side, [0, 1], atol=1e-15)  # tangent-continuous with the spine
+    np.testing.assert_allclose(spine.normal(np.array([0.5]))[0], [0, 1], atol=1e-15)
+    drop = 0.6 * 0.045
+    np.testing.assert_allclose(n_point, np.array([2 * drop, lc]) / np.hypot(2 * drop, lc), atol=1e-15)
+    # the point's angle: atan(2τH_b/L_c) + atan((1 − τ)H_b/L_b) = 25.6° + 5.1° for the chef
+    n_edge = edge.normal(np.array([0.5]))[0]
+    angle = np.degrees(np.pi - np.arccos(np.clip(n_point @ n_edge, -1, 1)))
+    assert angle == pytest.approx(np.degrees(np.arctan(2 * drop / lc) + np.arctan(0.4 * 0.045 / 0.2)), abs=1e-9)
+    assert angle == pytest.approx(30.79, abs=0.01)
+    # the blade stays convex: the edge → tip → spine turns are counter-clockwise
+    for a, b in ((edge, tip), (tip, spine)):
+        ta, tb = a.derivative(np.array([1.0]))[0], b.derivative(np.array([0.0]))[0]
+        assert ta[0] * tb[1] - ta[1] * tb[0] >= -1e-15
 
 
 @pytest.mark.parametrize("name", NAMES)

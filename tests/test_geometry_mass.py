@@ -66,8 +66,9 @@ def test_pointed_blade_matches_a_fine_polygon(name: str) -> None:
     spec = KNIVES[name]
     p, ctrl = knife_profile(spec), tip_bezier(spec)
     t = np.linspace(0, 1, 20001)[:, None]
-    curve = (1 - t) ** 2 * ctrl[0] + 2 * t * (1 - t) * ctrl[1] + t**2 * ctrl[2]
-    poly = np.vstack([[[0, p.y_edge]], curve, [[0, p.y_spine]]])  # counter-clockwise
+    spine = (1 - t) ** 2 * ctrl[0] + 2 * t * (1 - t) * ctrl[1] + t**2 * ctrl[2]  # heel side to p0
+    # counter-clockwise: heel's edge corner, straight edge to p0, the spine curve back, heel
+    poly = np.vstack([[[0, p.y_edge]], spine[::-1], [[0, p.y_spine]]])
     area, sx, sy, sxx, syy, sxy = _polygon_moments(poly)
     rho_t, tb = spec.blade.density * spec.blade.thickness, spec.blade.thickness
     mass, com = rho_t * area, np.array([sx, sy, 0]) / area

@@ -5,13 +5,34 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from scipy.spatial import ConvexHull
 
-from knifegrip.geometry import BUILTIN_KNIVES, KnifeSpec, knife_solids, point_p0, rest_height, resting_pose
+from knifegrip.geometry import (
+    BUILTIN_KNIVES,
+    BladeSpec,
+    HandleSpec,
+    KnifeSpec,
+    handle_end,
+    knife_solids,
+    mass_properties,
+    point_p0,
+    rest_height,
+    resting_pose,
+)
 from knifegrip.geometry.resting import RestingPose
+from knifegrip.sim.contact import ContactSettings, apply_physics_options, configure_board_geom, configure_knife_geom
 
 NAMES = sorted(BUILTIN_KNIVES)
 POINTED = sorted(n for n, s in BUILTIN_KNIVES.items() if s.blade.tip == "pointed")
 SQUARE = sorted(n for n, s in BUILTIN_KNIVES.items() if s.blade.tip == "square")
+
+# A user knife the paper's strategy does not apply to: the old paring knife, handle-heavy
+# (centre of mass 7 mm behind the heel), lies on its handle with its point in the air.
+HANDLE_HEAVY = KnifeSpec(
+    name="handle-heavy-paring",
+    blade=BladeSpec(length=0.090, height=0.022, thickness=0.0018, tip="pointed"),
+    handle=HandleSpec(length=0.100, height=0.021, thickness=0.017, shape="oval", density=900.0),
+)
 
 
 def _world(pose: RestingPose, points: np.ndarray) -> np.ndarray:
@@ -63,37 +84,70 @@ def test_square_tips_rest_on_their_front_edge(name: str) -> None:
     assert _world(pose, p0_low[None, :])[0, 2] == pytest.approx(0.0, abs=1e-12)
 
 
-@pytest.mark.parametrize("name", ["chef", "santoku", "utility"])
-def test_pointed_knives_rest_on_the_curved_edge_with_the_point_just_up(name: str) -> None:
-    # With a uniform blade thinner than the handle and c below the handle's axis, a pointed
-    # knife rolls toward its edge: it rests on the handle and on the curved part of the
-    # edge, and its point p0 hangs a little above the board.
-    spec = BUILTIN_KNIVES[name]
-    pose = resting_pose(spec)
-    assert not pose.point_on_board
-    assert 1e-4 < pose.point_height < 3e-3
-    assert pose.contact_parts == ("blade", "handle")
-    blade = pose.contacts[pose.contacts[:, 0] > 0]
-    assert np.all(blade[:, 0] > spec.blade.length - 0.6 * spec.blade.length)  # on the tip curve
-    assert np.all(blade[:, 0] < spec.blade.length - 0.01)  # ... well short of the point
-
-
-def test_a_handle_heavy_paring_knife_rests_with_its_point_in_the_air() -> None:
-    pose = resting_pose(BUILTIN_KNIVES["paring"])
-    assert pose.contact_parts == ("handle",) and not pose.point_on_board
-    assert pose.point_height > 5e-3
+@pytest.mark.parametrize("name", NAMES)
+def test_every_builtin_rests_stably_on_its_point(name: str) -> None:
+    pose = resting_pose(BUILTIN_KNIVES[name])
+    assert pose.point_on_board and pose.point_height == 0.0
+    assert pose.support_margin >= 1e-3
 
 
 @pytest.mark.parametrize("name", POINTED)
-def test_on_point_rocks_the_knife_onto_p0(name: str) -> None:
+def test_pointed_knives_rest_on_the_handle_heel_and_point(name: str) -> None:
+    # A blade thinner than the handle: the knife lies tilted on the front of the handle and
+    # on its straight edge, which touches from the heel's corner to the point p0.
     spec = BUILTIN_KNIVES[name]
-    free, held = resting_pose(spec), resting_pose(spec, on_point=True)
+    pose = resting_pose(spec)
+    assert pose.contact_parts == ("blade", "handle")
+    blade = pose.contacts[np.abs(pose.contacts[:, 2]) <= spec.blade.thickness / 2 + 1e-12]
+    handle = pose.contacts[np.abs(pose.contacts[:, 2]) > spec.blade.thickness / 2 + 1e-12]
+    p0_low = point_p0(spec) - [0, 0, spec.blade.thickness / 2]
+    heel = np.array([0.0, spec.handle.height / 2 - spec.blade.height, -spec.blade.thickness / 2])
+    assert len(blade) == 2
+    np.testing.assert_allclose(blade[np.argsort(blade[:, 0])], [heel, p0_low], atol=1e-12)
+    np.testing.assert_allclose(handle[:, 0], 0.0, atol=1e-12)  # the handle's front ring
+
+
+@pytest.mark.parametrize("yaw", [0.0, 1.1])
+@pytest.mark.parametrize("name", NAMES + ["handle-heavy"])
+def test_support_margin_is_the_com_distance_inside_the_contact_hull(name: str, yaw: float) -> None:
+    spec = HANDLE_HEAVY if name == "handle-heavy" else BUILTIN_KNIVES[name]
+    pose = resting_pose(spec, yaw=yaw)
+    xy = _world(pose, pose.contacts)[:, :2]
+    com = _world(pose, mass_properties(spec).com[None, :])[0, :2]
+    ring = xy[ConvexHull(xy).vertices]  # counter-clockwise in the world's xy
+    edges = np.roll(ring, -1, axis=0) - ring
+    rel = com - ring
+    side = (edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0]) / np.linalg.norm(edges, axis=1)
+    if np.all(side >= 0):
+        assert pose.support_margin == pytest.approx(side.min(), abs=1e-12)
+    else:
+        assert pose.support_margin < 0 or pose.support_margin == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_handle_heavy_knife_rests_with_its_point_in_the_air() -> None:
+    assert mass_properties(HANDLE_HEAVY).com[0] < -5e-3
+    pose = resting_pose(HANDLE_HEAVY)
+    assert pose.contact_parts == ("handle",) and not pose.point_on_board
+    assert pose.point_height > 5e-3
+    assert pose.support_margin < 1e-4  # lying on its round handle: it rocks
+
+
+def test_on_point_rocks_a_knife_onto_p0() -> None:
+    free, held = resting_pose(HANDLE_HEAVY), resting_pose(HANDLE_HEAVY, on_point=True)
     assert held.point_on_board and held.point_height == 0.0
     assert held.com_height > free.com_height  # not a free rest: the pinch holds it there
     angle = np.degrees(np.arccos(np.clip(free.up @ held.up, -1, 1)))
     assert 0.1 < angle < 15
-    assert "handle" in held.contact_parts
-    np.testing.assert_allclose(held.contacts.max(axis=0)[0], spec.blade.length)
+    assert held.contact_parts == ("blade", "handle")
+    np.testing.assert_allclose(held.contacts.max(axis=0)[0], HANDLE_HEAVY.blade.length)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_on_point_leaves_a_knife_already_on_its_point(name: str) -> None:
+    spec = BUILTIN_KNIVES[name]
+    free, held = resting_pose(spec), resting_pose(spec, on_point=True)
+    np.testing.assert_allclose(held.up, free.up, atol=1e-15)
+    assert held.support_margin == free.support_margin
 
 
 def test_yaw_turns_about_world_z_only() -> None:
@@ -129,7 +183,7 @@ def _board_and_knife(spec: KnifeSpec) -> mujoco.MjModel:
     return s.compile()
 
 
-@pytest.mark.parametrize("name", [n for n in NAMES if n != "paring"])
+@pytest.mark.parametrize("name", NAMES)
 def test_mujoco_keeps_the_knife_at_its_resting_pose(name: str) -> None:
     spec = BUILTIN_KNIVES[name]
     pose = resting_pose(spec)
@@ -143,3 +197,49 @@ def test_mujoco_keeps_the_knife_at_its_resting_pose(name: str) -> None:
     assert angle < 0.5
     p0 = rot @ (point_p0(spec) - [0, 0, spec.blade.thickness / 2]) + data.xpos[1]
     assert p0[2] == pytest.approx(pose.point_height, abs=3e-4)  # MuJoCo's soft contact sinks ~0.1 mm
+
+
+def _scene_like(spec: KnifeSpec, pose: RestingPose, settings: ContactSettings) -> mujoco.MjModel:
+    """The knife alone on a box board, with the real scene's contact and solver settings."""
+    s = mujoco.MjSpec()
+    apply_physics_options(s, settings)
+    board = s.worldbody.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX, pos=[0, 0, -0.0125], size=[0.3, 0.2, 0.0125]
+    )  # top face at z = 0
+    configure_board_geom(board, settings)  # priority 2, condim 3, friction mu_board
+    body = s.worldbody.add_body(name="knife", pos=pose.position.tolist(), quat=pose.quaternion().tolist())
+    body.add_freejoint()
+    for solid in knife_solids(spec):
+        if solid.kind == "box":
+            geom = body.add_geom(
+                type=mujoco.mjtGeom.mjGEOM_BOX, pos=solid.pos, size=solid.size, density=solid.density
+            )
+        else:
+            mesh = s.add_mesh(name=solid.name)
+            mesh.uservert = solid.vertices.ravel().tolist()
+            mesh.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_EXACT
+            geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=solid.name, density=solid.density)
+        configure_knife_geom(geom, settings)  # priority 1, condim 4, friction (mu, eta, 0)
+    return s.compile()
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_knife_settles_on_a_slippery_board_without_walking(name: str) -> None:
+    # the episode's board: mu 0.05, elliptic cone, impratio 3000, 2 ms steps; 0.5 s from rest
+    settings = ContactSettings(mu=1.0, eta=0.005, mu_board=0.05)
+    assert (settings.cone, settings.impratio, settings.timestep) == ("elliptic", 3000.0, 0.002)
+    spec = BUILTIN_KNIVES[name]
+    pose = resting_pose(spec)
+    model = _scene_like(spec, pose, settings)
+    assert model.geom_priority.tolist() == [2, 1, 1] and model.geom_condim.tolist() == [3, 4, 4]
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+
+    def ends() -> np.ndarray:
+        rot = data.xmat[1].reshape(3, 3)
+        return np.array([rot @ p + data.xpos[1] for p in (point_p0(spec), handle_end(spec))])
+
+    start = ends()
+    mujoco.mj_step(model, data, nstep=round(0.5 / settings.timestep))
+    moved = np.linalg.norm(ends() - start, axis=1)
+    assert np.all(moved < 1e-3), moved

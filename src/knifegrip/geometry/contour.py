@@ -1,7 +1,7 @@
 """The contour γ of the knife in its plane of symmetry Π (Xue & Jia, Sec. II, Fig. 3a).
 
 γ is the closed outline of blade ∪ handle, counter-clockwise seen from +z, built from the
-ideal curves (segments, the parabolic tip of `profile`, the semicircular butt of an oval
+ideal curves (segments, the parabolic spine of a pointed tip in `profile`, the semicircular butt of an oval
 handle); each piece and each sample is tagged 'blade' or 'handle'.
 """
 
@@ -13,7 +13,7 @@ import numpy as np
 
 from knifegrip.geometry.curves import ClosedCurve, CurvePiece, EllipseArc, QuadraticBezier, Segment
 from knifegrip.geometry.knife_spec import KnifeSpec
-from knifegrip.geometry.profile import knife_profile, tip_bezier
+from knifegrip.geometry.profile import knife_profile, point_p0, tip_bezier
 
 __all__ = ["KnifeContour", "knife_outline", "knife_contour"]
 
@@ -21,8 +21,10 @@ __all__ = ["KnifeContour", "knife_outline", "knife_contour"]
 def knife_outline(spec: KnifeSpec) -> ClosedCurve:
     """The analytic contour γ of `spec` in Π, counter-clockwise, starting at the handle's bottom.
 
-    Pieces: handle bottom, heel step (if H_b ≠ h_h), straight edge, tip (parabola or front
-    edge), spine, handle top, butt (semicircle or flat end).
+    Pieces: handle bottom, heel step (if H_b ≠ h_h), edge (pointed: one segment from the heel
+    up to p0, then the spine's parabola down from the heel side, traversed from p0; square:
+    the straight edge and the front edge), straight spine, handle top, butt (semicircle or
+    flat end).
     """
     p = knife_profile(spec)
     hs, ye, xs, xp = p.y_spine, p.y_edge, p.x_straight_handle, p.x_point
@@ -31,13 +33,14 @@ def knife_outline(spec: KnifeSpec) -> ClosedCurve:
         # below the handle the step bounds the blade; above it (short blade) the handle
         pieces.append(Segment(np.array([0.0, -hs]), np.array([0.0, ye]), "blade" if ye < -hs else "handle"))
     if spec.blade.tip == "pointed":
-        ctrl = tip_bezier(spec)
-        pieces.append(Segment(np.array([0.0, ye]), ctrl[0], "blade"))
-        pieces.append(QuadraticBezier(ctrl[0], ctrl[1], ctrl[2], "blade"))
+        top = tip_bezier(spec)  # heel side first: reversed, to run counter-clockwise
+        pieces.append(Segment(np.array([0.0, ye]), point_p0(spec)[:2], "blade"))
+        pieces.append(QuadraticBezier(top[2], top[1], top[0], "blade"))
+        pieces.append(Segment(top[0], np.array([0.0, hs]), "blade"))
     else:
         pieces.append(Segment(np.array([0.0, ye]), np.array([xp, ye]), "blade"))
         pieces.append(Segment(np.array([xp, ye]), np.array([xp, hs]), "blade"))
-    pieces.append(Segment(np.array([xp, hs]), np.array([0.0, hs]), "blade"))
+        pieces.append(Segment(np.array([xp, hs]), np.array([0.0, hs]), "blade"))
     pieces.append(Segment(np.array([0.0, hs]), np.array([xs, hs]), "handle"))
     if spec.handle.shape == "oval":
         pieces.append(EllipseArc(np.array([xs, 0.0]), hs, hs, np.pi / 2, 3 * np.pi / 2, "handle"))

@@ -43,17 +43,25 @@ _KNIVES = (
         dict(length=0.170, height=0.046, thickness=0.0022, tip="pointed"),
         dict(length=0.130, height=0.025, thickness=0.020, shape="oval", density=_FULL_TANG),
     ),
-    # Paring: 90 mm blade (3-4 in [K16]), narrow, on a small 100 mm handle.
+    # Paring: 100 mm blade (3-4 in [K16]) on a small round 95 mm handle. Adjusted so that it
+    # rests stably on its point (profile.py): the earlier 90 mm blade on a 100 mm, 900 kg/m³
+    # handle put the centre of mass 7 mm behind the heel (it lay on its handle, point 7 mm up);
+    # a 28 mm high blade (the tall end for paring knives) on a round 19 × 19 mm handle of
+    # 800 kg/m³ (hidden tang, lighter wood) puts it 2 mm ahead of the heel, 1.7 mm below the
+    # axis, and a round section lets the knife roll onto its edge (support margin 1.4 mm).
     _knife(
         "paring",
-        dict(length=0.090, height=0.022, thickness=0.0018, tip="pointed"),
-        dict(length=0.100, height=0.021, thickness=0.017, shape="oval", density=_HIDDEN_TANG),
+        dict(length=0.100, height=0.028, thickness=0.0018, tip="pointed"),
+        dict(length=0.095, height=0.019, thickness=0.019, shape="oval", density=800.0),
     ),
-    # Utility / petty: 130 mm blade (4-7 in [K19]), between paring and chef in height.
+    # Utility / petty: 130 mm blade (4-7 in [K19]), between paring and chef in height. A
+    # 32 mm blade on a near-round 21 × 20 mm handle: the earlier 28 mm blade on a flatter
+    # 23 × 18 mm handle kept the centre of mass 0.5 mm below the axis, too little to roll the
+    # knife onto its edge, and it rocked on its handle and point (margin 0.1 mm; now 1.4 mm).
     _knife(
         "utility",
-        dict(length=0.130, height=0.028, thickness=0.0020, tip="pointed"),
-        dict(length=0.110, height=0.023, thickness=0.018, shape="oval", density=_HIDDEN_TANG),
+        dict(length=0.130, height=0.032, thickness=0.0020, tip="pointed"),
+        dict(length=0.110, height=0.021, thickness=0.020, shape="oval", density=_HIDDEN_TANG),
     ),
     # Bread: 230 mm ("usually about 9 in" [K22]), blunt tip modelled as square [K22].
     _knife(

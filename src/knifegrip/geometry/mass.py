@@ -2,7 +2,8 @@
 
 Closed forms for boxes, the elliptic cylinder and the half-ellipsoid butt cap; the blade
 prism's area moments are integrated with Gauss-Legendre quadrature, which is exact here
-because the outline is polynomial (straight or parabolic) in x. Each part is summarised by
+because the outline is polynomial (straight or parabolic) in x on each of the two strips
+[0, x_c] and [x_c, L_b] (integrands of degree ≤ 7; the 8-point rule is exact to 15). Each part is summarised by
 its mass, first moment and second-moment matrix S = ∫ r rᵀ dm about the knife origin, so
 parts add and the parallel-axis theorem is one line.
 """
@@ -71,13 +72,14 @@ def _blade_prism(spec: KnifeSpec) -> _Moments:
     if b.tip == "square":
         half = np.array([b.length / 2, b.height / 2, b.thickness / 2])
         return _box(b.density, np.array([b.length / 2, p.y_spine - b.height / 2, 0.0]), half)
-    # straight part x ∈ [0, x_curve] and parabolic part x = x_curve + u·L_c, u ∈ [0, 1]
+    # straight spine x ∈ [0, x_curve], then its parabola x = x_curve + u·L_c, u ∈ [0, 1],
+    # dropping (y_s − y_p)·u² to the point; the edge rises linearly from the heel to p0
     u = (_GL_NODES + 1) / 2
     w = _GL_WEIGHTS / 2
     xs = np.concatenate([u * p.x_curve, p.x_curve + u * p.curve_length])
     dx = np.concatenate([w * p.x_curve, w * p.curve_length])
-    lo = np.concatenate([np.full_like(u, p.y_edge), p.y_edge + b.height * u**2])
-    hi = np.full_like(xs, p.y_spine)
+    lo = p.y_edge + (p.y_point - p.y_edge) * xs / p.x_point
+    hi = p.y_spine - (p.y_spine - p.y_point) * np.concatenate([np.zeros_like(u), u**2])
     m0 = hi - lo  # ∫ dy
     m1 = (hi**2 - lo**2) / 2  # ∫ y dy
     m2 = (hi**3 - lo**3) / 3  # ∫ y² dy

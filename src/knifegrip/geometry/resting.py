@@ -7,10 +7,12 @@ minimum of h. Each roll is exact: about the support point or edge nearest to c's
 by the smallest angle that brings a new vertex down. The vertices are those of
 `knife_solids`, so the pose agrees with the simulated meshes; c is the ideal centre of mass.
 
-A pointed knife whose blade is thinner than its handle rolls toward its edge and rests on
-the handle and the curved edge, its point p0 a fraction of a millimetre to a few
-millimetres up; `on_point=True` then rocks it onto p0 as in Fig. 3b (rolling about axes
-through p0 only), the pose the pinch holds at the start of the pivot.
+A pointed knife whose blade is thinner than its handle lies tilted on the handle's side and
+on the lowest point of its blade; with the profile's point near the handle's centre line
+(`profile.TIP_DROP_FRACTION`) that is p0, and the built-ins rest on it with the centre of
+mass well inside the support (`support_margin` ≥ 1 mm), as in Fig. 3b. A user knife that
+rests off its point reports `point_on_board = False`; `on_point=True` then rocks it onto p0
+(rolling about axes through p0 only), a pose that needs the pinch to hold it.
 """
 
 from __future__ import annotations
@@ -52,6 +54,10 @@ class RestingPose:
     """Whether the knife's point p0 touches the board (square tip: the whole front edge)."""
     point_height: float
     """[m] height above the board of the lowest of p0's two face points (0 if on the board)."""
+    support_margin: float
+    """[m] distance of the centre of mass's projection inside the support polygon (the convex
+    hull of `contacts` projected on the board): positive inside, negative outside, ≈ 0 for a
+    marginal rest that rocks (a support of one or two points is at most 0)."""
 
     def quaternion(self) -> np.ndarray:
         """The rotation as a unit quaternion (w, x, y, z), MuJoCo's convention, w ≥ 0."""
@@ -112,6 +118,21 @@ def _nearest_in_hull(points: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, boo
         if dist < best_dist:
             best, best_dist = cand, dist
     return best, bool(best_dist <= 1e-12 * scale)
+
+
+def _support_margin(points: np.ndarray, q: np.ndarray) -> float:
+    """Signed distance [m] of q (2,) inside conv(points) (m, 2): > 0 inside, < 0 outside."""
+    nearest, inside = _nearest_in_hull(points, q)
+    if not inside:
+        return -float(np.linalg.norm(q - nearest))
+    scale = max(float(np.ptp(points, axis=0).max()), 1e-12)
+    _, sv, _ = np.linalg.svd(points - points.mean(axis=0), full_matrices=False)
+    if len(points) < 3 or sv[-1] <= 1e-9 * scale:
+        return 0.0  # on a support point or line: no margin
+    ring = points[ConvexHull(points).vertices]  # counter-clockwise
+    edges = np.roll(ring, -1, axis=0) - ring
+    side = (edges[:, 0] * (q - ring)[:, 1] - edges[:, 1] * (q - ring)[:, 0]) / np.linalg.norm(edges, axis=1)
+    return float(side.min())
 
 
 def _plane_basis(d: np.ndarray) -> np.ndarray:
@@ -220,13 +241,16 @@ def resting_pose(spec: KnifeSpec, *, yaw: float = 0.0, on_point: bool = False) -
     touching = heights - low <= CONTACT_TOL
     point_height = float(min(t @ d for t in tips) - low)
     names = [solid.name for solid in knife_solids(spec)]
+    contacts = np.unique(vertices[touching], axis=0)
+    basis = _plane_basis(d)
     return RestingPose(
         up=d,
         rotation=_rotation(d, yaw),
         position=np.array([0.0, 0.0, -low]),
         com_height=float(com @ d - low),
-        contacts=np.unique(vertices[touching], axis=0),
+        contacts=contacts,
         contact_parts=tuple(sorted({names[k] for k in parts[touching]})),
         point_on_board=point_height <= CONTACT_TOL,
         point_height=point_height if point_height > CONTACT_TOL else 0.0,
+        support_margin=_support_margin(contacts @ basis.T, basis @ com),
     )

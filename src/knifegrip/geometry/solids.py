@@ -3,8 +3,8 @@
 Every part is convex (blade prism, box or oval handle), so each becomes one geom. Meshes
 are point clouds in the knife frame (MuJoCo takes their convex hull); they are inscribed
 in the ideal solid and fine enough that the compiled mass is within 0.1 % of
-`mass_properties` (the ellipse has `ELLIPSE_SEGMENTS` sides, the tip parabola
-`TIP_SEGMENTS`).
+`mass_properties` (the ellipse has `ELLIPSE_SEGMENTS` sides, the pointed tip's spine
+parabola `TIP_SEGMENTS`).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ __all__ = ["KnifeSolid", "knife_solids", "ELLIPSE_SEGMENTS", "CAP_RINGS", "TIP_S
 
 ELLIPSE_SEGMENTS = 128  # sides of the handle's elliptic section (area deficit 0.04 %)
 CAP_RINGS = 16  # latitude rings of the half-ellipsoid butt, apex excluded
-TIP_SEGMENTS = 96  # chords along a pointed tip's parabola (area deficit < 1e-5)
+TIP_SEGMENTS = 96  # chords along a pointed tip's spine parabola (area deficit < 1e-5)
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,8 +65,9 @@ def _blade(spec: KnifeSpec) -> KnifeSolid:
         return _box("blade", centre, np.array([b.length / 2, b.height / 2, b.thickness / 2]), b.density)
     c0, c1, c2 = tip_bezier(spec)
     t = np.linspace(0.0, 1.0, TIP_SEGMENTS + 1)[:, None]
-    curve = (1 - t) ** 2 * c0 + 2 * t * (1 - t) * c1 + t**2 * c2  # ends at p0 on the spine
-    outline = np.vstack([[[0.0, p.y_spine], [0.0, p.y_edge]], curve])
+    spine = (1 - t) ** 2 * c0 + 2 * t * (1 - t) * c1 + t**2 * c2  # ends at p0
+    # heel corners, then the straight edge to p0 (the last spine point) and the spine back
+    outline = np.vstack([[[0.0, p.y_spine], [0.0, p.y_edge]], spine[::-1]])
     half = b.thickness / 2
     vertices = np.vstack([np.column_stack([outline, np.full(len(outline), z)]) for z in (-half, half)])
     return _mesh("blade", vertices, b.density)
