@@ -80,3 +80,14 @@ def test_scene_steps_under_random_bounded_torques_without_warnings(chef_scene) -
     assert sum(w.number for w in data.warning) == 0
     assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
     assert np.abs(data.qvel).max() > 0.1  # the robot really moved
+
+
+def test_same_configuration_gives_bit_identical_results() -> None:
+    runs = []
+    for _ in range(2):
+        scene = compile_scene(SceneConfig(knife=resolve_knife("santoku"), knife_yaw_deg=12.0))
+        data = scene.make_data()
+        hold_and_settle(scene, data, wire(scene), duration=0.2)
+        runs.append((data.qpos.copy(), data.qvel.copy(), data.sensordata.copy()))
+    for a, b in zip(*runs):
+        assert np.array_equal(a, b)
