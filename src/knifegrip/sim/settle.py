@@ -44,6 +44,7 @@ def hold_and_settle(
     probes = np.array([point_p0(scene.config.knife), handle_end(scene.config.knife)])
     start_probes = start_pos + probes @ start_rot.T
     ft_site = model.site(FT_SITE).id
+    adr = wiring.sensors.layout.force_adr
     steps = int(round(duration / model.opt.timestep))
     tail = max(1, int(round(0.1 / model.opt.timestep)))
     ft_sum = np.zeros(3)
@@ -57,7 +58,6 @@ def hold_and_settle(
         worst = max(worst, float(np.max(np.abs(ctrl[wiring.actuators.motor_ids[:6]]) / limits)))
         mujoco.mj_step(model, data)
         if k >= steps - tail:
-            adr = wiring.sensors.layout.force_adr
             ft_sum += data.site_xmat[ft_site].reshape(3, 3) @ data.sensordata[adr : adr + 3]
     rot = data.xmat[knife].reshape(3, 3)
     probes_now = data.xpos[knife] + probes @ rot.T

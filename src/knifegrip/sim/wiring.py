@@ -25,12 +25,7 @@ class Wiring:
 
 def hand_collision_geoms(model: mujoco.MjModel) -> list[str]:
     """Names of the Shadow Hand's collision geoms: each one has tactile sensing."""
-    names = []
-    for i in range(model.ngeom):
-        name = model.geom(i).name
-        if name.startswith("rh_C_"):
-            names.append(name)
-    return names
+    return [model.geom(i).name for i in range(model.ngeom) if model.geom(i).name.startswith("rh_C_")]
 
 
 def wire(scene: Scene) -> Wiring:
