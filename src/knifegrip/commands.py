@@ -131,30 +131,106 @@ def _view(model: mujoco.MjModel, data: mujoco.MjData) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """The default episode. Until the pivot exists it builds the scene, lets the knife settle
-    under the held robot and writes the scene, a picture and a report."""
+    """An episode: phase 1 (approach, pinch, pivot) by default, or only the settling check."""
     from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: PLC0415
+
+    out = Path(args.out)
+    knife = resolve_knife(args.knife)
+    contact = _contact(args)
+    if args.squeeze is not None and not (np.isfinite(args.squeeze) and args.squeeze > 0):
+        raise InputError(f"--squeeze must be a positive force in newtons (got {args.squeeze}).")
+    config = SceneConfig(knife=knife, contact=contact, knife_yaw_deg=args.knife_yaw,
+                         knife_offset_m=(args.knife_offset[0], args.knife_offset[1]))
+    out.mkdir(parents=True, exist_ok=True)
+    built = compile_scene(config)
+    params = {"mu": contact.mu, "mu_board": contact.mu_board, "eta": contact.eta, "seed": args.seed,
+              "knife_yaw_deg": args.knife_yaw, "knife_offset_m": list(args.knife_offset),
+              "squeeze_N": args.squeeze, "phases": args.phases}
+    if args.phases == "settle":
+        report = _settle_report(built, knife, params)
+    else:
+        report = _pivot_report(built, knife, params, args, out)
+    report["versions"] = {"knifegrip": __version__, "mujoco": mujoco.__version__,
+                          "python": platform.python_version(), "platform": platform.platform()}
+    (out / "report.json").write_text(json.dumps(report, indent=2, default=_json_default))
+    (out / "scene.xml").write_text(built.spec.to_xml())
+    if args.json:
+        print(json.dumps(report, indent=2, default=_json_default))
+    elif not args.quiet:
+        _print_summary(report, out)
+    return 0 if report["success"] else 1
+
+
+def _json_default(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def _print_summary(report: dict, out: Path) -> None:
+    verdict = "success" if report["success"] else "FAILED"
+    print(f"{verdict}: {report['reason']}")
+    for ph in report["phases"]:
+        print(f"  {ph['name']:<9} {ph['t_start']:6.2f} -> {ph['t_end']:6.2f} s  {'ok' if ph['success'] else 'failed: ' + ph['reason']}")
+    m = report["metrics"]
+    for key in ("tip_slip_max_m", "f0_min_N", "pinch_contact_lost_s", "pivot_angle_error_deg", "handle_palm_contact",
+                "force_rms_error_N", "squeeze_N", "squeeze_window_N", "knife_motion_before_pivot_m"):
+        if key in m:
+            print(f"  {key:<28} {m[key]}")
+    t = report["timing"]
+    print(f"  {t['sim_s']:.2f} s simulated in {t['wall_s']:.2f} s ({t['realtime_factor']:.2f}x real time)")
+    print(f"wrote {out}/: " + ", ".join(report.get("outputs", ["report.json"])))
+
+
+def _pivot_report(built, knife: KnifeSpec, params: dict, args: argparse.Namespace, out: Path) -> dict:
+    from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics  # noqa: PLC0415
+    from knifegrip.report.plots import plot_timeseries  # noqa: PLC0415
+    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: PLC0415
+
+    result = run_pivot(built, PivotSettings(squeeze=args.squeeze))
+    metrics = pivot_metrics(result)
+    success, reason = judge(result, metrics, PivotLimits(tip_slip_m=args.tip_slip_limit))
+    phases = [{"name": p.name, "success": p.success, "t_start": p.t_start, "t_end": p.t_end, "reason": p.reason}
+              for p in result.phases]
+    meta = {"knife": knife.name, "p0": result.p0.tolist(), "params": params}
+    result.log.save(out / "timeseries.npz", meta=meta)
+    plots = [p.name for p in plot_timeseries(result.log.timeseries(meta=meta), out)]
+    window = result.extra.get("window")
+    return {
+        "success": success,
+        "reason": reason,
+        "phases": phases,
+        "metrics": metrics,
+        "knife": {**knife_summary(knife), "name": knife.name, "mass_kg": mass_properties(knife).mass},
+        "params": params,
+        "pinch": result.plan.summary() if result.plan else None,
+        "squeeze_window": None if window is None else {
+            "f_min_N": window.f_min, "f_max_N": window.f_max, "feasible": window.feasible, "reason": window.reason,
+            "lower_limit": window.lower_limit, "upper_limit": window.upper_limit,
+            "paper_model": {"f_min_N": window.paper_f_min, "f_max_N": window.paper_f_max, "feasible": window.paper_feasible}},
+        "timing": {"wall_s": result.wall_s, "sim_s": result.sim_s,
+                   "realtime_factor": result.sim_s / result.wall_s if result.wall_s > 0 else None},
+        "outputs": ["report.json", "timeseries.npz", "scene.xml", *plots],
+    }
+
+
+def _settle_report(built, knife: KnifeSpec, params: dict) -> dict:
     from knifegrip.sim.settle import hold_and_settle  # noqa: PLC0415
     from knifegrip.sim.wiring import wire  # noqa: PLC0415
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    knife = resolve_knife(args.knife)
-    contact = _contact(args)
     start = time.perf_counter()
-    built = compile_scene(SceneConfig(knife=knife, contact=contact))
     data = built.make_data()
     settle = hold_and_settle(built, data, wire(built), duration=0.5)
     wall = time.perf_counter() - start
     below = float(built.model.body_subtreemass[built.model.body("ft_sensor").id])
     weight = below * float(np.linalg.norm(built.model.opt.gravity))
-    report = {
-        "success": bool(settle.knife_motion_m < 1e-3 and settle.warnings == 0),
-        "reason": "scene built and knife settled (the pivot and grasp phases are not implemented yet)",
-        "phases": [
-            {"name": "settle", "success": settle.knife_motion_m < 1e-3, "t_start": 0.0,
-             "t_end": settle.duration_s, "reason": ""},
-        ],
+    ok = bool(settle.knife_motion_m < 1e-3 and settle.warnings == 0)
+    return {
+        "success": ok,
+        "reason": "knife settled under the held robot" if ok else "the knife did not settle",
+        "phases": [{"name": "settle", "success": ok, "t_start": 0.0, "t_end": settle.duration_s, "reason": ""}],
         "metrics": {
             "settle_knife_motion_m": settle.knife_motion_m,
             "settle_knife_rotation_deg": settle.knife_rotation_deg,
@@ -164,18 +240,7 @@ def run(args: argparse.Namespace) -> int:
             "mujoco_warnings": settle.warnings,
         },
         "knife": knife_summary(knife),
-        "params": {"mu": contact.mu, "mu_board": contact.mu_board, "eta": contact.eta,
-                   "seed": args.seed},
-        "timing": {"wall_s": wall, "sim_s": float(data.time),
-                   "realtime_factor": float(data.time) / wall if wall > 0 else None},
-        "versions": {"knifegrip": __version__, "mujoco": mujoco.__version__,
-                     "python": platform.python_version(), "platform": platform.platform()},
+        "params": params,
+        "timing": {"wall_s": wall, "sim_s": float(data.time), "realtime_factor": float(data.time) / wall if wall > 0 else None},
+        "outputs": ["report.json", "scene.xml"],
     }
-    (out / "report.json").write_text(json.dumps(report, indent=2))
-    (out / "scene.xml").write_text(built.spec.to_xml())
-    try:
-        _render(built.model, data, out / "scene.png", "overview")
-    except InputError as err:
-        print(f"knifegrip: note: no picture: {err}", file=sys.stderr)
-    print(f"wrote {out}/report.json, scene.xml, scene.png")
-    return 0 if report["success"] else 1

@@ -11,6 +11,8 @@ top and bottom faces, the farthest from the faces' edges. p1 is the spine-side c
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.optimize import brentq
 
@@ -20,7 +22,7 @@ from knifegrip.geometry.contour import knife_outline
 from knifegrip.geometry.knife_spec import PINCH_EDGE_CLEARANCE, KnifeSpec
 from knifegrip.geometry.profile import knife_profile
 
-__all__ = ["choose_pinch_pair", "DEFAULT_BEHIND_HEEL_FRACTION"]
+__all__ = ["choose_pinch_pair", "pinch_at", "Pinch", "DEFAULT_BEHIND_HEEL_FRACTION"]
 
 DEFAULT_BEHIND_HEEL_FRACTION = 0.35  # of L_h; pivot_findings.md: ℓ 45-50 mm from the butt on 120 mm
 _ACROSS = 1e-12  # |n · ŷ| ≥ 1 − this: the pair runs across the handle's height
@@ -60,3 +62,62 @@ def _across_height(spec: KnifeSpec) -> AntipodalFamily:
         if abs(family.first.n1[1]) >= 1 - _ACROSS and abs(family.last.n1[1]) >= 1 - _ACROSS:
             return family
     raise RuntimeError(f"knife {spec.name}: no antipodal pairs across the handle's height")  # pragma: no cover
+
+
+@dataclass(frozen=True)
+class Pinch:
+    """The thumb-index pinch on the handle, in the knife frame [m].
+
+    p1 is the spine-side contact, p2 = the point of the handle's section opposite p1 through
+    the section's centre. n1, n2 are the handle's inward unit normals there; the fingertip's
+    outward normal at p_i must equal n_i. For ``section_angle = 0`` this is the antipodal pair
+    of `choose_pinch_pair` (ℓ along y, n1 = -n2 along ℓ). For a tilted section (angle t) of
+    an elliptic handle, p1 = (x, a cos t, b sin t), p2 = (x, -a cos t, -b sin t): the section's
+    central symmetry keeps n1 = -n2, but ℓ = p2 - p1 leans from n2 by `lean` (a couple-free
+    squeeze needs |lean| < atan μ, the pair is then inside both friction cones).
+    """
+
+    p1: np.ndarray
+    p2: np.ndarray
+    n1: np.ndarray
+    n2: np.ndarray
+    section_angle: float
+    """t [rad]: 0 across the handle's height, positive turning p1 toward +z."""
+
+    @property
+    def width(self) -> float:
+        return float(np.linalg.norm(self.p2 - self.p1))
+
+    @property
+    def lean(self) -> float:
+        """Angle between ℓ (p1 → p2) and n1 [rad]; 0 for an exact antipodal pair."""
+        u = (self.p2 - self.p1) / self.width
+        return float(np.arccos(np.clip(u @ self.n1, -1.0, 1.0)))
+
+
+def pinch_at(spec: KnifeSpec, *, behind_heel: float | None = None, section_angle: float = 0.0) -> Pinch:
+    """The pinch whose line ℓ crosses the handle `behind_heel` behind the heel, at section angle t.
+
+    A box handle has flat faces: a nonzero t moves both contacts along z on the faces instead
+    (z = ±(b/2)·sin t keeps them well inside the faces), ℓ stays antipodal.
+
+    Raises:
+        ParameterError: `behind_heel` out of range, or |t| ≥ 60° (the contact would leave the
+            handle's sides for its top and bottom).
+    """
+    if not (np.isfinite(section_angle) and abs(section_angle) < np.radians(60.0)):
+        raise ParameterError(f"section_angle must be within ±60° (got {np.degrees(section_angle):g}°).")
+    pair = choose_pinch_pair(spec, behind_heel=behind_heel)
+    x = float(pair.p1[0])
+    a, b = spec.handle.height / 2, spec.handle.thickness / 2
+    t = float(section_angle)
+    if spec.handle.shape == "box":
+        z = b / 2 * np.sin(t)
+        p1, p2 = np.array([x, a, z]), np.array([x, -a, z])
+        n1 = np.array([0.0, -1.0, 0.0])
+    else:
+        p1 = np.array([x, a * np.cos(t), b * np.sin(t)])
+        p2 = np.array([x, -p1[1], -p1[2]])
+        outward = np.array([0.0, np.cos(t) / a, np.sin(t) / b])
+        n1 = -outward / np.linalg.norm(outward)
+    return Pinch(p1=p1, p2=p2, n1=n1, n2=-n1, section_angle=t)

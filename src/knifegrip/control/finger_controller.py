@@ -1,0 +1,182 @@
+"""Hybrid force/position control of the thumb and index fingertips (paper II-G).
+
+Each finger i controls the point of its fingertip cap that the placement put on the handle
+(fixed in the distal link), toward the desired contact point p_i,d(t) of the knife's desired
+pose, with the desired contact force f_i,d(t) of II-D as feed-forward:
+
+    index (position control):  F_2 = f_2,d + K_p e_2 + K_i ∫e_2 - K_d v_2
+    thumb (force along n_1, position across):
+        F_1 = S⊥ (K_p e_1 + K_i ∫e_1 - K_d v_1)
+              + n_1 (F_d + K_f,p (F_d - F) + K_f,i ∫(F_d - F)) - K_d,n (n_1·v_1) n_1
+              + S⊥ f_1,d
+    tau_i = J_i^T F_i + N_i            (N_i: the finger's rows of c(q, qd))
+
+with S⊥ = I - n_1 n_1^T the selection of the position-controlled directions (the paper's
+S_1v), n_1 the handle's inward normal at p_1 (the thumb pushes along it) and F the sensed
+normal force of the thumb's tip (tactile). The paper writes the same law through the finger's
+reduced dynamics, tau = M_h H^-1 (alpha - Hdot qd) + N_h + J_h^T w, with acceleration gains;
+for a fingertip of a few tens of grams M_h turns K_f,p = 500 1/s^2 into a stiffness of
+≈ 10 N/m, far below the ≈ 5000 N/m the pivot needed in MuJoCo (pivot_findings.md: 500 N/m
+let the knife roll out). The gains here are therefore stiffnesses [N/m] and dampings
+[N s/m] at the fingertip (docs/decisions.md).
+
+The wrist and the other fingers hold their joints (PD plus bias compensation).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from knifegrip.control.robot_model import RobotModel
+from knifegrip.control.sensing import Reading
+
+
+@dataclass(frozen=True)
+class FingerGains:
+    """Fingertip gains (Cartesian, world axes)."""
+
+    kp: float = 5000.0
+    """Position stiffness [N/m]."""
+    kd: float = 8.0
+    """Damping [N s/m]."""
+    ki: float = 20000.0
+    """Integral gain on the position error [N/(m s)]."""
+    force_kp: float = 0.3
+    """Proportional gain on the thumb's normal-force error [-]."""
+    force_ki: float = 20.0
+    """Integral gain on the thumb's normal-force error [1/s]."""
+    force_kd: float = 2.0
+    """Damping of the thumb along its normal [N s/m]."""
+    integral_limit: float = 2e-4
+    """Bound on each entry of ∫e dt [m s] (anti-windup)."""
+    force_integral_limit: float = 0.3
+    """Bound on ∫(F_d - F) dt [N s]."""
+
+
+@dataclass(frozen=True)
+class FingertipPoint:
+    """A point fixed to a finger's distal link and the joints that move it."""
+
+    body_id: int
+    local_point: np.ndarray
+    """Point in the distal body frame [m]."""
+    hand_columns: np.ndarray
+    """Indices, into the hand's joint vector, of the joints that move this finger."""
+    tactile_slot: int
+    """Row of `Reading.tactile_*` of this fingertip's geom."""
+
+
+@dataclass
+class FingerCommand:
+    """Desired contact for one control tick (world frame)."""
+
+    thumb_point: np.ndarray
+    index_point: np.ndarray
+    thumb_normal: np.ndarray
+    """Unit direction the thumb pushes along (the handle's inward normal at p1)."""
+    thumb_force: float | None
+    """Desired normal force of the thumb [N]; None: position control along the normal too."""
+    thumb_feedforward: np.ndarray
+    """Desired thumb force on the knife (3,) [N]; only its part across the normal is used."""
+    index_feedforward: np.ndarray
+    """Desired index force on the knife (3,) [N]."""
+    thumb_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    """Desired velocity of the thumb's contact point [m/s]."""
+    index_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+class PinchController:
+    """Thumb under normal-force control, index under position control, the rest held."""
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        thumb: FingertipPoint,
+        index: FingertipPoint,
+        hold_ref: np.ndarray,
+        *,
+        gains: FingerGains = FingerGains(),
+        hold_gains: tuple[float, float] = (2.0, 0.05),
+        wrist_gains: tuple[float, float] = (30.0, 0.5),
+        wrist_columns: np.ndarray = np.array([0, 1]),
+    ) -> None:
+        self._robot = robot
+        self.thumb, self.index = thumb, index
+        self.hold_ref = np.asarray(hold_ref, dtype=float).copy()
+        self.gains = gains
+        n_hand = len(robot.layout.hand_dof)
+        self._hold_kp = np.full(n_hand, hold_gains[0])
+        self._hold_kd = np.full(n_hand, hold_gains[1])
+        self._hold_kp[wrist_columns], self._hold_kd[wrist_columns] = wrist_gains
+        active = np.concatenate([thumb.hand_columns, index.hand_columns])
+        self._hold_kp[active] = 0.0
+        self._hold_kd[active] = 0.0
+        self._int_th = np.zeros(3)
+        self._int_ff = np.zeros(3)
+        self._int_force = 0.0
+        self._last_time: float | None = None
+        self.last_points: tuple[np.ndarray, np.ndarray] = (np.zeros(3), np.zeros(3))
+        self.last_thumb_force = 0.0
+
+    def reset_integrators(self) -> None:
+        self._int_th[:] = 0.0
+        self._int_ff[:] = 0.0
+        self._int_force = 0.0
+        self._last_time = None
+
+    def _point(self, tip: FingertipPoint) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World point, velocity and hand-joint Jacobian (3, n_hand) of a fingertip point."""
+        data = self._robot.data
+        rot = data.xmat[tip.body_id].reshape(3, 3)
+        point = data.xpos[tip.body_id] + rot @ tip.local_point
+        jac = self._robot.point_jacobian(point, tip.body_id)[:3]
+        lay = self._robot.layout
+        vel = jac @ data.qvel
+        # Only the finger's own joints push on its tip: the wrist is held, the arm is the
+        # arm controller's.
+        hand_jac = np.zeros((3, len(lay.hand_dof)))
+        hand_jac[:, tip.hand_columns] = jac[:, lay.hand_dof[tip.hand_columns]]
+        return point, vel, hand_jac
+
+    def joint_torques(self, reading: Reading, command: FingerCommand, *, robot_updated: bool = False) -> np.ndarray:
+        """Hand joint torques (all hand joints, followers included) for one tick."""
+        if not robot_updated:
+            self._robot.update(reading)
+        g = self.gains
+        dt = 0.0 if self._last_time is None else reading.time - self._last_time
+        self._last_time = reading.time
+        lay = self._robot.layout
+        tau = self._robot.bias()[lay.hand_dof].copy()
+        tau += self._hold_kp * (self.hold_ref - reading.hand_q) - self._hold_kd * reading.hand_qd
+
+        p_th, v_th, j_th = self._point(self.thumb)
+        p_ff, v_ff, j_ff = self._point(self.index)
+        self.last_points = (p_th, p_ff)
+
+        n = command.thumb_normal
+        across = np.eye(3) - np.outer(n, n)
+        e_th = command.thumb_point - p_th
+        self._int_th = np.clip(self._int_th + e_th * dt, -g.integral_limit, g.integral_limit)
+        measured = float(reading.tactile_normal_force[self.thumb.tactile_slot])
+        self.last_thumb_force = measured
+        position = g.kp * e_th + g.ki * self._int_th - g.kd * (v_th - command.thumb_velocity)
+        if command.thumb_force is None:  # closing: position control in every direction
+            f_th = position + command.thumb_feedforward
+        else:
+            error = command.thumb_force - measured
+            self._int_force = float(np.clip(self._int_force + error * dt, -g.force_integral_limit, g.force_integral_limit))
+            normal_force = command.thumb_force + g.force_kp * error + g.force_ki * self._int_force
+            f_th = across @ (position + command.thumb_feedforward)
+            f_th += n * (max(normal_force, 0.0) - g.force_kd * float(n @ (v_th - command.thumb_velocity)))
+
+        e_ff = command.index_point - p_ff
+        self._int_ff = np.clip(self._int_ff + e_ff * dt, -g.integral_limit, g.integral_limit)
+        f_ff = command.index_feedforward + g.kp * e_ff + g.ki * self._int_ff - g.kd * (v_ff - command.index_velocity)
+
+        tau += j_th.T @ f_th + j_ff.T @ f_ff
+        return tau
+
+
+__all__ = ["FingerCommand", "FingerGains", "FingertipPoint", "PinchController"]

@@ -1,0 +1,186 @@
+"""PNG plots of an episode's time series (see `knifegrip.sim.episode_log`).
+
+Every plot shades and names the phases, draws desired values dashed and actual values solid,
+and leaves NaN ("not applicable") as gaps. A plot whose fields are all missing from the log is
+not written; a plot missing only some of its fields draws the rest.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from numpy.typing import NDArray
+
+from knifegrip.sim.episode_log import TimeSeries
+
+DPI: int = 110
+FIGSIZE: tuple[float, float] = (8.0, 5.0)
+"""Figure size [in]."""
+PIVOT_PHASE: str = "pivot"
+"""Phase whose first tick is the reference position of the tip in the slip plot."""
+
+_BAND_COLOURS = ("#e8eef7", "#f7efe4", "#e9f4e8", "#f3e8f4", "#f4f4e2")
+_DES = {"linestyle": "--", "linewidth": 1.2}
+_ACT = {"linestyle": "-", "linewidth": 1.2}
+
+
+def _time(ts: TimeSeries) -> tuple[NDArray[np.float64], str]:
+    if "t" in ts:
+        return np.asarray(ts["t"], dtype=float), "time [s]"
+    return np.arange(ts.n, dtype=float), "tick"
+
+
+def _shade_phases(ax: Axes, ts: TimeSeries, x: NDArray[np.float64], *, label: bool) -> None:
+    """Shade each phase run on `ax`, and name it at the top when `label`."""
+    for name, start, stop in ts.phase_segments():
+        # A band runs to the first sample of the next phase so adjacent bands meet.
+        x0, x1 = x[start], x[min(stop, ts.n - 1)]
+        if not (np.isfinite(x0) and np.isfinite(x1)):
+            continue
+        colour = _BAND_COLOURS[ts.phase_names.index(name) % len(_BAND_COLOURS)]
+        ax.axvspan(x0, x1, color=colour, zorder=0, linewidth=0)
+        if label:
+            ax.text((x0 + x1) / 2, 1.01, name, transform=ax.get_xaxis_transform(),
+                    ha="center", va="bottom", fontsize=8, clip_on=False)
+
+
+def _norm(ts: TimeSeries, name: str) -> NDArray[np.float64] | None:
+    return np.linalg.norm(ts[name], axis=1) if name in ts else None
+
+
+def _get(ts: TimeSeries, name: str, scale: float = 1.0) -> NDArray[np.float64] | None:
+    return np.asarray(ts[name], dtype=float) * scale if name in ts else None
+
+
+Series = list[tuple[str, NDArray[np.float64] | None, dict[str, object]]]
+"""(legend label, values or None when missing, line style) of the lines on one axes."""
+
+
+def _figure(
+    ts: TimeSeries, title: str, panels: list[tuple[str, Series]]
+) -> Figure | None:
+    """One figure with a panel per (y label, lines); None when no panel has any line."""
+    panels = [(ylabel, [s for s in lines if s[1] is not None]) for ylabel, lines in panels]
+    panels = [(ylabel, lines) for ylabel, lines in panels if lines]
+    if not panels:
+        return None
+    x, xlabel = _time(ts)
+    fig = Figure(figsize=FIGSIZE, dpi=DPI)
+    FigureCanvasAgg(fig)
+    # Fixed margins and legends outside the axes: constrained layout and loc="best" would
+    # triple the drawing time, and the figures all have the same simple layout.
+    fig.subplots_adjust(left=0.09, right=0.77, bottom=0.1, top=0.86, hspace=0.12)
+    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
+    for row, (ax, (ylabel, lines)) in enumerate(zip(axes, panels)):
+        _shade_phases(ax, ts, x, label=row == 0)
+        for label, y, style in lines:
+            ax.plot(x, y, label=label, **style)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    axes[-1].set_xlabel(xlabel)
+    fig.suptitle(title)
+    return fig
+
+
+def contact_forces(ts: TimeSeries) -> Figure | None:
+    """Desired vs actual f0, thumb normal force, |f1| and |f2| [N]."""
+    return _figure(ts, "Contact forces", [
+        ("board f0 [N]", [("f0 desired", _get(ts, "f0_des"), {**_DES, "color": "C0"}),
+                          ("f0", _get(ts, "f0"), {**_ACT, "color": "C0"})]),
+        ("thumb normal [N]", [("desired", _get(ts, "thumb_normal_des"), {**_DES, "color": "C1"}),
+                              ("actual", _get(ts, "thumb_normal"), {**_ACT, "color": "C1"})]),
+        ("|f| [N]", [("|f1| thumb desired", _norm(ts, "f1_des"), {**_DES, "color": "C2"}),
+                     ("|f1| thumb", _norm(ts, "f1"), {**_ACT, "color": "C2"}),
+                     ("|f2| index desired", _norm(ts, "f2_des"), {**_DES, "color": "C3"}),
+                     ("|f2| index", _norm(ts, "f2"), {**_ACT, "color": "C3"})]),
+    ])
+
+
+def pivot_angle(ts: TimeSeries) -> Figure | None:
+    """Desired vs actual rotation about the pivot axis, and their difference [deg]."""
+    des, act = _get(ts, "pivot_angle_des", 180 / np.pi), _get(ts, "pivot_angle", 180 / np.pi)
+    err = act - des if des is not None and act is not None else None
+    return _figure(ts, "Pivot angle about ℓ since K1", [
+        ("angle [deg]", [("desired", des, {**_DES, "color": "C0"}),
+                         ("actual", act, {**_ACT, "color": "C0"})]),
+        ("actual − desired [deg]", [("error", err, {**_ACT, "color": "C3"})]),
+    ])
+
+
+def _pivot_start(ts: TimeSeries, pivot_phase: str) -> int | None:
+    """First row of `pivot_phase` with a finite tip; else the first finite tip row; else None."""
+    finite = np.all(np.isfinite(ts["tip"]), axis=1)
+    if "phase" in ts and pivot_phase in ts.phase_names:
+        in_pivot = np.flatnonzero((ts["phase"] == ts.phase_names.index(pivot_phase)) & finite)
+        if in_pivot.size:
+            return int(in_pivot[0])
+    rows = np.flatnonzero(finite)
+    return int(rows[0]) if rows.size else None
+
+
+def _in_phase(ts: TimeSeries, row: int, name: str) -> bool:
+    return "phase" in ts and name in ts.phase_names and int(ts["phase"][row]) == ts.phase_names.index(name)
+
+
+def tip_slip(ts: TimeSeries, *, pivot_phase: str = PIVOT_PHASE) -> Figure | None:
+    """Horizontal distance of the knife point from where it was at the start of the pivot [mm]."""
+    if "tip" not in ts:
+        return None
+    ref = _pivot_start(ts, pivot_phase)
+    if ref is None:
+        return None
+    d = (np.asarray(ts["tip"], dtype=float) - ts["tip"][ref]) * 1e3
+    where = f"first tick of {pivot_phase!r}" if _in_phase(ts, ref, pivot_phase) else "first sample"
+    return _figure(ts, f"Knife point slip on the board (from its position at the {where})", [
+        ("horizontal [mm]", [("√(dx²+dy²)", np.hypot(d[:, 0], d[:, 1]), {**_ACT, "color": "k"})]),
+        ("component [mm]", [("dx", d[:, 0], {**_ACT, "color": "C0"}),
+                            ("dy", d[:, 1], {**_ACT, "color": "C1"})]),
+    ])
+
+
+def arm_tracking(ts: TimeSeries) -> Figure | None:
+    """Palm position error [mm] and orientation error [deg] of the arm controller."""
+    pos_err = None
+    if "palm_pos" in ts and "palm_pos_des" in ts:
+        pos_err = np.linalg.norm(ts["palm_pos"] - ts["palm_pos_des"], axis=1) * 1e3
+    return _figure(ts, "Arm tracking", [
+        ("palm position error [mm]", [("|p − p_des|", pos_err, {**_ACT, "color": "C0"})]),
+        ("palm orientation error [deg]", [("rotation error", _get(ts, "palm_rot_err", 180 / np.pi),
+                                           {**_ACT, "color": "C1"})]),
+    ])
+
+
+PLOTS: dict[str, Callable[[TimeSeries], Figure | None]] = {
+    "contact_forces.png": contact_forces,
+    "pivot_angle.png": pivot_angle,
+    "tip_slip.png": tip_slip,
+    "arm_tracking.png": arm_tracking,
+}
+"""File name -> the function drawing it."""
+
+
+def plot_timeseries(ts: TimeSeries, out_dir: Path) -> list[Path]:
+    """Write every plot of :data:`PLOTS` that `ts` has fields for into `out_dir` (created if needed).
+
+    Returns:
+        The paths written, in :data:`PLOTS` order; empty when the log has no rows.
+    """
+    if ts.n == 0:
+        return []
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, draw in PLOTS.items():
+        fig = draw(ts)
+        if fig is None:
+            continue
+        path = out_dir / name
+        fig.savefig(path, dpi=DPI)
+        written.append(path)
+    return written

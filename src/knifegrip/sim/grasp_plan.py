@@ -1,0 +1,191 @@
+"""Choosing the pinch (paper II-B, and grasp_findings.md): where, in which hand posture, and why.
+
+The pinch decides both phases. The rule, in order:
+
+1. **Knife orientation in the hand.** The palm faces the board, the antipodal line ℓ runs
+   roughly along the fingers (thumb to index ≈ (0.37, 0.06, 0.93) in the palm frame) and
+   the knife lies across the palm with its point toward the thumb side (≈ (0.93, 0.04, −0.37)):
+   the family whose pivot ends with the handle across fingers 3-5 (grasp_findings.md). The
+   thumb takes whichever side of the handle keeps the palm facing down for the resting face.
+2. **Section angle.** Pointed knives rest rolled onto their edge, which lowers the handle's
+   edge side; an antipodal pair across the height would put the lower fingertip into the
+   board. The contacts are the two opposite points of the handle's section (central symmetry
+   keeps n1 = −n2) at the section angle that maximises the smaller fingertip-board clearance.
+3. **Where ℓ crosses the handle.** Candidates behind the heel are tried in order; the first
+   whose posture converges, clears the knife and board, pivots freely to a stop on the hand
+   at a ψ in `PSI_RANGE`, and lets every finger 3-5 reach the handle there, is taken.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from knifegrip.errors import KnifegripError
+from knifegrip.geometry import KnifeSpec, Pinch, handle_end, pinch_at
+from knifegrip.sim.pivot_geometry import PivotGeometry, PivotGeometryChecker
+from knifegrip.sim.placement import PLACEMENT_JOINTS, Placement, PlacementSolver
+from knifegrip.sim.scene import Scene
+from knifegrip.sim.shadow_hand import FINGERTIPS
+
+LINE_IN_PALM = np.array([0.37, 0.06, 0.93])
+"""Thumb-to-index direction of ℓ in the palm frame (grasp_findings.md, best candidate)."""
+POINT_IN_PALM = np.array([0.93, 0.04, -0.37])
+"""The knife's axis (butt to point) in the palm frame."""
+
+BEHIND_HEEL_CANDIDATES = (0.35, 0.30, 0.40, 0.25, 0.45, 0.20, 0.50)
+"""Where ℓ may cross the handle, as fractions of the handle's length behind the heel."""
+PSI_RANGE = (np.radians(25.0), np.radians(75.0))
+MIN_KNIFE_CLEARANCE = 0.005
+"""Non-pinching hand links to the knife at the pinch [m] (findings: 1.9 mm touched under torsion)."""
+MIN_BOARD_CLEARANCE = 0.002
+MIN_REACH = 0.003
+"""Each of fingers 3-5 must be able to press this deep into the handle at ψ [m]."""
+BACKOFF = 0.012
+"""Pre-grasp: fingertips this far outside the handle along the contact normals [m]."""
+LIFT = 0.06
+"""Above-grasp: hand this far above the pre-grasp [m]."""
+
+
+class GraspPlanError(KnifegripError):
+    """No pinch passes the checks; the message says which check failed for the best one."""
+
+
+@dataclass(frozen=True)
+class GraspPlan:
+    """The chosen pinch and the postures that reach it."""
+
+    pinch: Pinch
+    """Contacts in the knife frame: p1 the thumb's, p2 the index finger's."""
+    thumb_on_spine: bool
+    behind_heel: float
+    """Where ℓ crosses the handle, behind the heel [m]."""
+    grasp: Placement
+    pregrasp: Placement
+    above: Placement
+    geometry: PivotGeometry
+    palm_rotation: np.ndarray
+    """Requested palm orientation at the pinch (world)."""
+
+    def summary(self) -> dict:
+        return {
+            "behind_heel_m": self.behind_heel,
+            "section_angle_deg": float(np.degrees(self.pinch.section_angle)),
+            "lean_deg": float(np.degrees(self.pinch.lean)),
+            "thumb_on_spine": self.thumb_on_spine,
+            "position_residual_m": self.grasp.position_error_m.tolist(),
+            "normal_residual_deg": np.degrees(self.grasp.normal_error_rad).tolist(),
+            "palm_orientation_error_deg": float(np.degrees(self.grasp.palm_orientation_error_rad)),
+            "psi_deg": float(np.degrees(self.geometry.psi)),
+            "psi_stop_geom": self.geometry.stop_geom,
+            "clearance_m": self.geometry.start_clearance,
+            "reach_margin_m": self.geometry.reach_margin,
+        }
+
+
+def palm_rotation_for(knife_rot: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Requested palm orientation for a knife pose, and whether the thumb is on the spine."""
+    x = POINT_IN_PALM / np.linalg.norm(POINT_IN_PALM)
+    line = LINE_IN_PALM - x * (x @ LINE_IN_PALM)
+    line /= np.linalg.norm(line)
+    thumb_on_spine = knife_rot[2, 2] >= 0.0  # knife z up: thumb on +y (spine) keeps palm down
+    y = -line if thumb_on_spine else line  # knife +y in palm coordinates
+    in_palm = np.column_stack([x, y, np.cross(x, y)])  # knife axes in palm coordinates
+    return knife_rot @ in_palm.T, thumb_on_spine
+
+
+def level_pinch(spec: KnifeSpec, knife_rot: np.ndarray, knife_origin_height: float, behind_heel: float,
+                thumb_on_spine: bool) -> Pinch:
+    """The pinch at `behind_heel` whose section angle maximises the fingertips' board clearance.
+
+    `knife_origin_height` is the knife origin's height above the board [m]. The returned pinch
+    has p1 = the thumb's contact.
+    """
+    r_th, r_ff = FINGERTIPS["th"].radius, FINGERTIPS["ff"].radius
+
+    def clearance(t: float) -> float:
+        p = _oriented(pinch_at(spec, behind_heel=behind_heel, section_angle=t), thumb_on_spine)
+        heights = [knife_origin_height + (knife_rot @ q)[2] - r * (knife_rot @ n)[2] - r
+                   for q, n, r in ((p.p1, p.n1, r_th), (p.p2, p.n2, r_ff))]
+        return min(heights)
+
+    best = minimize_scalar(lambda t: -clearance(t), bounds=(-np.radians(45), np.radians(45)), method="bounded",
+                           options={"xatol": 1e-6})
+    return _oriented(pinch_at(spec, behind_heel=behind_heel, section_angle=float(best.x)), thumb_on_spine)
+
+
+def _oriented(p: Pinch, thumb_on_spine: bool) -> Pinch:
+    if thumb_on_spine:
+        return p
+    return Pinch(p1=p.p2, p2=p.p1, n1=p.n2, n2=p.n1, section_angle=p.section_angle)
+
+
+def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_qpos: np.ndarray,
+               arm_start: np.ndarray, *, behind_heel_fraction: float | None = None) -> GraspPlan:
+    """Search the pinch for a knife lying at (knife_pos, knife_rot); see the module docstring.
+
+    Raises:
+        GraspPlanError: no candidate passes, with the best candidate's failure.
+    """
+    spec = scene.config.knife
+    solver = PlacementSolver(scene.model, home_qpos)
+    checker = PivotGeometryChecker(scene.model)
+    palm_rot, on_spine = palm_rotation_for(knife_rot)
+    height = float(knife_pos[2] - scene.config.board.top_z)
+    fractions = BEHIND_HEEL_CANDIDATES if behind_heel_fraction is None else (behind_heel_fraction,)
+    failures: list[str] = []
+    for fraction in fractions:
+        behind = fraction * spec.handle.length
+        pinch = level_pinch(spec, knife_rot, height, behind, on_spine)
+        targets = tuple((knife_pos + knife_rot @ p, knife_rot @ n) for p, n in ((pinch.p1, pinch.n1), (pinch.p2, pinch.n2)))
+        grasp = solver.solve(targets, palm_rot, arm_start)
+        where = f"ℓ {1000 * behind:.0f} mm behind the heel"
+        if not grasp.converged:
+            failures.append(f"{where}: the posture does not reach the contacts "
+                            f"({1000 * grasp.position_error_m.max():.2f} mm, {np.degrees(grasp.normal_error_rad.max()):.2f}°)")
+            continue
+        qpos = _qpos(scene, home_qpos, grasp)
+        geometry = checker.check(qpos, knife_pos, knife_rot, targets[0][0], targets[1][0], handle_end(spec))
+        problem = _problem(geometry)
+        if problem:
+            failures.append(f"{where}: {problem}")
+            continue
+        back = tuple((p - BACKOFF * n, n) for p, n in targets)
+        pregrasp = solver.solve(back, palm_rot, np.r_[grasp.q, grasp.cap_angles.reshape(-1)])
+        up = tuple((p + np.array([0.0, 0.0, LIFT]), n) for p, n in back)
+        above = solver.solve(up, palm_rot, np.r_[pregrasp.q, pregrasp.cap_angles.reshape(-1)])
+        if not (pregrasp.converged and above.converged):
+            failures.append(f"{where}: the approach postures do not converge")
+            continue
+        return GraspPlan(pinch=pinch, thumb_on_spine=on_spine, behind_heel=behind, grasp=grasp,
+                         pregrasp=pregrasp, above=above, geometry=geometry, palm_rotation=palm_rot)
+    raise GraspPlanError("no pinch passes the kinematic checks: " + "; ".join(failures) + ".")
+
+
+def _problem(g: PivotGeometry) -> str:
+    if g.start_clearance["hand-knife"] < MIN_KNIFE_CLEARANCE:
+        return f"a hand link comes within {1000 * g.start_clearance['hand-knife']:.1f} mm of the knife"
+    if g.start_clearance["hand-board"] < MIN_BOARD_CLEARANCE:
+        return f"the hand comes within {1000 * g.start_clearance['hand-board']:.1f} mm of the board"
+    if not np.isfinite(g.psi):
+        return "the handle never meets the hand while pivoting"
+    if not PSI_RANGE[0] <= g.psi <= PSI_RANGE[1]:
+        return f"the pivot stops at ψ = {np.degrees(g.psi):.1f}° on {g.stop_geom}, outside 25-75°"
+    short = {f: m for f, m in g.reach_margin.items() if m < MIN_REACH}
+    if short:
+        return "fingers " + ", ".join(f"{f} ({1000 * m:.1f} mm)" for f, m in short.items()) + " cannot reach the handle at ψ"
+    return ""
+
+
+def _qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) -> np.ndarray:
+    model = scene.model
+    qpos = home_qpos.copy()
+    for name, value in zip(PLACEMENT_JOINTS, placement.q):
+        qpos[model.jnt_qposadr[model.joint(name).id]] = value
+    qpos[model.jnt_qposadr[model.joint("rh_FFJ1").id]] = placement.q[15]
+    return qpos
+
+
+__all__ = ["GraspPlan", "GraspPlanError", "plan_grasp", "palm_rotation_for", "level_pinch"]

@@ -1,0 +1,465 @@
+"""Phase 1 as an episode: settle → approach → descend → close → preload → pivot → hold.
+
+500 Hz control on 2 ms physics steps. Every tick: read the sensors (the only door to the
+physics for control), compute arm and hand torques, clip them to the motors, step, log.
+The knife is never touched but by contact.
+
+Phases and their controllers:
+
+* settle: joint hold at home while the knife settles; then K0 is read from vision and the
+  pinch is planned (`grasp_plan`), the squeeze window computed and the pivot path planned.
+* approach, descend: joint-space computed torque of the arm to the above-grasp, then the
+  pre-grasp posture; hand joints PD to the same postures.
+* close: the arm moves to the grasp posture; both fingertips close on the contacts under
+  position control.
+* preload: the thumb switches to normal-force control and ramps to the chosen squeeze.
+* pivot: the paper's arm trajectory (II-F) under the task-space controller; thumb force and
+  index position along the desired contacts of the knife's path; desired forces from II-D.
+* hold: the end pose, held.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from knifegrip.control.arm_controller import ArmController, ArmControllerConfig, PoseTarget
+from knifegrip.control.finger_controller import FingerCommand, FingerGains, FingertipPoint, PinchController
+from knifegrip.control.joint_hold import JointHold
+from knifegrip.geometry import handle_end, mass_properties, point_p0
+from knifegrip.geometry import KnifeSpec, Pinch
+from knifegrip.mechanics.contact_forces import ContactForceParams, solve_contact_forces
+from knifegrip.mechanics.squeeze_window import choose_squeeze, squeeze_window
+from knifegrip.planning.pivot_path import PivotPath, plan_pivot
+from knifegrip.planning.timing import quintic_profile
+from knifegrip.sim.episode_log import EpisodeLog
+from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, plan_grasp
+from knifegrip.sim.placement import PLACEMENT_JOINTS, Placement, cap_point
+from knifegrip.sim.scene import Scene
+from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
+from knifegrip.sim.truth import ContactTruth
+from knifegrip.sim.wiring import Wiring, wire
+
+TOUCH_FORCE = 0.05
+"""Tactile normal force on a non-pinching hand link that ends the pivot [N]."""
+STOP_SETTLE = 0.1
+"""Time the frozen pivot target is held before the hold phase starts [s]."""
+
+PHASES = ("settle", "approach", "descend", "close", "preload", "pivot", "hold")
+
+
+@dataclass(frozen=True)
+class PivotTiming:
+    """Durations of the phases [s]."""
+
+    settle: float = 0.3
+    approach: float = 2.0
+    descend: float = 1.0
+    close: float = 0.6
+    preload: float = 0.4
+    t01: float = 1.0
+    """K0 → K1."""
+    t12: float = 3.0
+    """K1 → K2."""
+    hold: float = 0.3
+
+
+@dataclass(frozen=True)
+class PivotSettings:
+    """What the phase-1 episode depends on besides the scene."""
+
+    squeeze: float | None = None
+    """Per-finger squeeze [N]; None: chosen inside the squeeze window."""
+    phi_deg: float = 3.0
+    psi_overshoot_deg: float = 2.0
+    """How far past the handle's first touch of the hand the path goes [deg]."""
+    behind_heel_fraction: float | None = None
+    timing: PivotTiming = field(default_factory=PivotTiming)
+    finger_gains: FingerGains = field(default_factory=FingerGains)
+    arm: ArmControllerConfig = field(default_factory=ArmControllerConfig)
+    kappa: float = 0.8
+    """Friction margin of the desired forces (μ_eff = κ μ)."""
+
+
+@dataclass
+class PhaseRecord:
+    name: str
+    t_start: float
+    t_end: float
+    success: bool = True
+    reason: str = ""
+
+
+@dataclass
+class PivotRun:
+    """What the runner hands to the report."""
+
+    success: bool
+    reason: str
+    phases: list[PhaseRecord]
+    log: EpisodeLog
+    plan: GraspPlan | None
+    path: PivotPath | None
+    squeeze: float
+    squeeze_window: tuple[float, float]
+    knife_motion_before_pivot_m: float
+    psi: float
+    p0: np.ndarray
+    wall_s: float
+    sim_s: float
+    warnings: int
+    extra: dict = field(default_factory=dict)
+
+
+class _JointTracker:
+    """Computed torque of the arm along a quintic joint move; hand joints PD to a posture."""
+
+    def __init__(self, wiring: Wiring, q_start, q_end, hand_start, hand_end, t0: float, duration: float) -> None:
+        self._w = wiring
+        self.q0, self.q1 = np.asarray(q_start, float), np.asarray(q_end, float)
+        self.h0, self.h1 = np.asarray(hand_start, float), np.asarray(hand_end, float)
+        self.t0, self.T = t0, duration
+        self.kp, self.kd = 400.0, 40.0
+        self.hkp, self.hkd = 2.0, 0.05
+
+    def torques(self, reading, *, hand: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        robot = self._w.robot
+        lay = robot.layout
+        s, sd, sdd = quintic_profile(min(max(reading.time - self.t0, 0.0), self.T), self.T)
+        dq = self.q1 - self.q0
+        q_d, qd_d, qdd_d = self.q0 + s * dq, sd * dq, sdd * dq
+        mass = robot.mass_matrix()[np.ix_(lay.arm_dof, lay.arm_dof)]
+        bias = robot.bias()
+        acc = qdd_d + self.kp * (q_d - reading.arm_q) + self.kd * (qd_d - reading.arm_qd)
+        arm = mass @ acc + bias[lay.arm_dof]
+        h_d = self.h0 + s * (self.h1 - self.h0)
+        hand_tau = bias[lay.hand_dof] + self.hkp * (h_d - reading.hand_q) - self.hkd * reading.hand_qd if hand else None
+        return arm, hand_tau
+
+
+def _fingertip_points(scene: Scene, wiring: Wiring, placement: Placement) -> tuple[FingertipPoint, FingertipPoint]:
+    model = scene.model
+    hand_index = {name: k for k, name in enumerate(HAND_JOINTS)}
+    tactile = {model.geom(int(g)).name: k for k, g in enumerate(wiring.sensors.layout.tactile_geoms)}
+    tips = []
+    for k, finger in enumerate(("th", "ff")):
+        local, _ = cap_point(finger, *placement.cap_angles[k])
+        tips.append(
+            FingertipPoint(
+                body_id=model.body(f"rh_{finger}distal").id,
+                local_point=local,
+                hand_columns=np.array([hand_index[j] for j in FINGER_JOINTS[finger]]),
+                tactile_slot=tactile[f"rh_C_{finger}distal"],
+            )
+        )
+    return tips[0], tips[1]
+
+
+def _pivot_angle(R: np.ndarray, R1: np.ndarray, axis: np.ndarray) -> float:
+    return float(Rotation.from_matrix(R @ R1.T).as_rotvec() @ axis)
+
+
+def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotRun:
+    """Run phase 1 on `scene` and return the log and the outcome (never raises for a failed grasp)."""
+    wall0 = _time.perf_counter()
+    model = scene.model
+    data = scene.make_data()
+    wiring = wire(scene)
+    sensors, robot = wiring.sensors, wiring.robot
+    spec = scene.config.knife
+    mp = mass_properties(spec)
+    timing = settings.timing
+    dt = model.opt.timestep
+    truth = ContactTruth(model, scene.knife_body_id)
+
+    t_plan_end = timing.settle
+    t_pivot_start = timing.settle + timing.approach + timing.descend + timing.close + timing.preload
+    total = t_pivot_start + timing.t01 + timing.t12 + timing.hold
+    n_ticks = int(round(total / dt)) + 1
+    log = EpisodeLog(n_ticks, phase_names=PHASES)
+    phases: list[PhaseRecord] = []
+
+    home_q = data.qpos.copy()
+    reading = sensors.read(data)
+    hold = JointHold(robot, arm_ref=reading.arm_q, hand_ref=reading.hand_q)
+    params = ContactForceParams(mass=mp.mass, mu=scene.config.contact.mu, eta=scene.config.contact.eta, kappa=settings.kappa)
+
+    plan: GraspPlan | None = None
+    path: PivotPath | None = None
+    pinch_ctrl: PinchController | None = None
+    arm_ctrl: ArmController | None = None
+    tracker: _JointTracker | None = None
+    squeeze, window = np.nan, (np.nan, np.nan)
+    window_model = None
+    stop_at: float | None = None
+    tactile_names = [model.geom(int(g)).name for g in sensors.layout.tactile_geoms]
+    other_slots = np.array([k for k, n in enumerate(tactile_names) if n not in ("rh_C_thdistal", "rh_C_ffdistal")])
+    failure = ""
+    probes = np.array([point_p0(spec), handle_end(spec)])
+    pre_pivot_ref = None
+    knife_motion = 0.0
+    psi = np.nan
+    p0 = np.full(3, np.nan)
+    R1 = np.eye(3)
+    x_w = np.array([1.0, 0.0, 0.0])
+    palm_id = model.body("rh_palm").id
+    palm0_pos = palm0_rot = None
+    n1_k = n2_k = None
+    k_phase = 0
+    phase_start = 0.0
+    saturated_any = np.zeros(n_ticks, dtype=bool)
+
+    def begin(name: str, t: float) -> None:
+        nonlocal k_phase, phase_start
+        if phases:
+            phases[-1].t_end = t
+        phases.append(PhaseRecord(name=name, t_start=t, t_end=t))
+        k_phase = PHASES.index(name)
+        phase_start = t
+
+    begin("settle", 0.0)
+    tick = 0
+    warnings0 = 0
+    while tick < n_ticks:
+        t = float(data.time)
+        reading = sensors.read(data)
+        robot.update(reading)
+        name = PHASES[k_phase]
+        arm_tau = hand_tau = None
+        cmd: FingerCommand | None = None
+        sample = None
+        sol = None
+
+        if name == "settle":
+            arm_tau, hand_tau = hold.joint_torques(reading)
+            if t >= t_plan_end - 1e-9:
+                # K0 from vision; plan the pinch, the squeeze and the path before anything moves.
+                k_pos, k_rot = reading.knife_pos.copy(), reading.knife_rot.copy()
+                try:
+                    plan = plan_grasp(scene, k_pos, k_rot, data.qpos.copy(), reading.arm_q.copy(),
+                                      behind_heel_fraction=settings.behind_heel_fraction)
+                except GraspPlanError as exc:
+                    failure = str(exc)
+                    phases[-1].success, phases[-1].reason = False, failure
+                    break
+                # Drive the pivot a little past the first touch so the handle seats on the hand.
+                psi = plan.geometry.psi + np.radians(settings.psi_overshoot_deg)
+                n1_k, n2_k = plan.pinch.n1, plan.pinch.n2
+                path = plan_pivot(k_rot, k_pos, point_p0(spec), mp.com, plan.pinch.p1, plan.pinch.p2,
+                                  phi=np.radians(settings.phi_deg), psi=psi, t01=timing.t01, t12=timing.t12)
+                p0 = path.sample(0.0).p0.copy()
+                R1 = path.sample(path.t1).R.copy()
+                x_w = path.world_frame.rotation[:, 0].copy()
+                sw = squeeze_window(params, path, inertia=mp.inertia, edge_margin=_edge_margin(spec, plan.pinch))
+                window_model = sw
+                window = (sw.f_min, sw.f_max)
+                if settings.squeeze is not None:
+                    squeeze = float(settings.squeeze)
+                elif sw.feasible:
+                    squeeze = choose_squeeze(sw)
+                else:
+                    failure = f"refused before lifting: {sw.reason}"
+                    phases[-1].success, phases[-1].reason = False, failure
+                    break
+                tracker = _JointTracker(wiring, reading.arm_q, plan.above.arm_q(), reading.hand_q, plan.above.hand_q(), t, timing.approach)
+                begin("approach", t)
+        elif name == "approach":
+            arm_tau, hand_tau = tracker.torques(reading)
+            if t >= phase_start + timing.approach - 1e-9:
+                tracker = _JointTracker(wiring, plan.above.arm_q(), plan.pregrasp.arm_q(), plan.above.hand_q(), plan.pregrasp.hand_q(), t, timing.descend)
+                begin("descend", t)
+        elif name == "descend":
+            arm_tau, hand_tau = tracker.torques(reading)
+            if t >= phase_start + timing.descend - 1e-9:
+                tracker = _JointTracker(wiring, plan.pregrasp.arm_q(), plan.grasp.arm_q(), plan.pregrasp.hand_q(), plan.grasp.hand_q(), t, timing.close)
+                thumb, index = _fingertip_points(scene, wiring, plan.grasp)
+                pinch_ctrl = PinchController(robot, thumb, index, hold_ref=plan.grasp.hand_q(), gains=settings.finger_gains)
+                begin("close", t)
+        elif name in ("close", "preload"):
+            arm_tau, _ = tracker.torques(reading, hand=False)
+            s = quintic_profile(min(t - phase_start, timing.close), timing.close)[0] if name == "close" else 1.0
+            # Targets stay where the knife lay at K0: chasing the sensed knife would let any
+            # push drag the targets along with it.
+            s0 = path.sample(0.0)
+            p1, p2 = s0.p1, s0.p2
+            n1, n2 = s0.R @ n1_k, s0.R @ n2_k
+            back = (1.0 - s) * 0.012
+            if name == "close":
+                cmd = FingerCommand(p1 - back * n1, p2 - back * n2, n1, None, np.zeros(3), np.zeros(3))
+            else:
+                ramp = quintic_profile(min(t - phase_start, timing.preload), timing.preload)[0]
+                force = ramp * squeeze
+                cmd = FingerCommand(p1, p2, n1, force, np.zeros(3), force * n2)
+            hand_tau = pinch_ctrl.joint_torques(reading, cmd, robot_updated=True)
+            if name == "close" and t >= phase_start + timing.close - 1e-9:
+                begin("preload", t)
+            elif name == "preload" and t >= phase_start + timing.preload - 1e-9:
+                palm0_pos, palm0_rot = _palm_pose(robot, palm_id)
+                # Re-plan the path about the contact line the fingertips actually make (tactile
+                # contact points, in the knife frame seen by vision): turning about a line even
+                # a degree off the physical one yaws the knife and sweeps its point sideways.
+                measured = reading.tactile_point[[pinch_ctrl.thumb.tactile_slot, pinch_ctrl.index.tactile_slot]]
+                if np.all(np.isfinite(measured)):
+                    k_rot, k_pos = reading.knife_rot, reading.knife_pos
+                    c1, c2 = ((m - k_pos) @ k_rot for m in measured)
+                    path = plan_pivot(k_rot, k_pos, point_p0(spec), mp.com, c1, c2, phi=np.radians(settings.phi_deg),
+                                      psi=psi, t01=timing.t01, t12=timing.t12)
+                    R1 = path.sample(path.t1).R.copy()
+                    x_w = path.world_frame.rotation[:, 0].copy()
+                arm_ctrl = ArmController(model, sensors.layout, settings.arm)
+                pre_pivot_ref = (reading.knife_pos.copy(), reading.knife_rot.copy())
+                begin("pivot", t)
+        elif name in ("pivot", "hold"):
+            tau_path = min(t - phases[PHASES.index("pivot")].t_start, path.duration)
+            # Stop at the first touch of the hand (tactile), as the findings advise: pressing
+            # on past it takes the load off the board.
+            if stop_at is None and tau_path > path.t1 and float(reading.tactile_normal_force[other_slots].max()) > TOUCH_FORCE:
+                stop_at = tau_path
+            frozen = stop_at is not None
+            if frozen:
+                tau_path = stop_at
+            sample = path.sample(tau_path)
+            if frozen:
+                zero = np.zeros(3)
+                sample = sample._replace(omega=zero, omega_dot=zero, c_dot=zero, c_ddot=zero)
+            target = _arm_target(path, sample, tau_path, palm0_pos, palm0_rot)
+            arm_tau = arm_ctrl.joint_torques(reading, target)
+            n1, n2 = sample.R @ n1_k, sample.R @ n2_k
+            spin = float(sample.omega @ x_w) if tau_path > path.t1 else 0.0
+            sol = solve_contact_forces(params, r0=sample.p0 - sample.c, r1=sample.p1 - sample.c, r2=sample.p2 - sample.c,
+                                       n1=n1, n2=n2, Q=sample.R @ mp.inertia @ sample.R.T, omega=sample.omega,
+                                       omega_dot=sample.omega_dot, relative_spin=spin)
+            f1_d, f2_d, f0_d = _at_squeeze(sol, n1, squeeze)
+            v1 = np.cross(sample.omega, sample.p1 - sample.p0)
+            v2 = np.cross(sample.omega, sample.p2 - sample.p0)
+            cmd = FingerCommand(sample.p1, sample.p2, n1, squeeze, f1_d, f2_d, v1, v2)
+            hand_tau = pinch_ctrl.joint_torques(reading, cmd, robot_updated=True)
+            log.f0_des[tick] = f0_d
+            log.f1_des[tick] = f1_d
+            log.f2_des[tick] = f2_d
+            log.c_des[tick] = sample.c
+            log.R_des[tick] = sample.R
+            log.omega_des[tick] = sample.omega
+            log.pivot_angle_des[tick] = _pivot_angle(sample.R, R1, x_w) if tau_path > path.t1 else 0.0
+            log.palm_pos_des[tick] = target.position
+            palm_pos, palm_rot = _palm_pose(robot, palm_id)
+            log.palm_rot_err[tick] = np.linalg.norm(Rotation.from_matrix(target.rotation @ palm_rot.T).as_rotvec())
+            if name == "pivot" and (t >= phase_start + path.duration - 1e-9 or (frozen and t >= phase_start + stop_at + STOP_SETTLE)):
+                begin("hold", t)
+            elif name == "hold" and t >= phase_start + timing.hold - 1e-9:
+                break
+
+        ctrl, sat = wiring.actuators.ctrl(arm_tau, hand_tau)
+        data.ctrl[:] = ctrl
+        saturated_any[tick] = bool(sat.any())
+
+        # log (truth for the judge; the controllers never read it)
+        forces = truth.forces(data)
+        log.t[tick] = t
+        log.phase[tick] = k_phase
+        R = reading.knife_rot
+        log.R[tick] = R
+        log.c[tick] = reading.knife_pos + R @ mp.com
+        log.omega[tick] = reading.knife_ang_vel
+        log.tip[tick] = reading.knife_pos + R @ point_p0(spec)
+        log.f0[tick] = forces[0, 2]
+        log.f1[tick] = forces[1]
+        log.f2[tick] = forces[2]
+        log.tau_arm[tick] = ctrl[wiring.actuators.motor_ids[:6]]
+        log.ctrl_hand[tick] = ctrl[wiring.actuators.motor_ids[6:]]
+        log.saturated[tick] = saturated_any[tick]
+        log.thumb_contact[tick] = np.linalg.norm(forces[1]) > 0
+        log.index_contact[tick] = np.linalg.norm(forces[2]) > 0
+        log.board_contact[tick] = forces[0, 2] > 0
+        log.palm_contact[tick] = bool(truth.hand_geoms)
+        if pinch_ctrl is not None:
+            log.thumb_normal[tick] = pinch_ctrl.last_thumb_force
+            if cmd is not None and cmd.thumb_force is not None:
+                log.thumb_normal_des[tick] = cmd.thumb_force
+        if plan is not None and PHASES[k_phase] in ("pivot", "hold"):
+            log.pivot_angle[tick] = _pivot_angle(R, R1, x_w)
+            log.palm_pos[tick] = _palm_pose(robot, palm_id)[0]
+        log.commit(tick)
+        mujoco.mj_step(model, data)
+        tick += 1
+        # early stop: the knife is dropped or the point leaves the board for good
+        if PHASES[k_phase] in ("pivot", "hold") and np.isfinite(p0[0]):
+            tip = log.tip[tick - 1]
+            if tip[2] - p0[2] > 0.03:
+                failure = f"the knife's point lifted {1000 * (tip[2] - p0[2]):.0f} mm off the board at t = {t:.2f} s"
+                break
+            if not (log.thumb_contact[max(0, tick - 50):tick].any() or log.index_contact[max(0, tick - 50):tick].any()):
+                failure = f"the knife left the fingers at t = {t:.2f} s"
+                break
+    if phases:
+        phases[-1].t_end = float(data.time)
+    # motion of the knife between the settled pose and the start of the pivot
+    if plan is not None and pre_pivot_ref is not None:
+        i0, i1 = int(round(timing.settle / dt)), int(round(t_pivot_start / dt))
+        knife_motion = _max_probe_motion(log, probes, mp.com, i0, i1)
+    warnings = int(sum(w.number for w in data.warning))
+    return PivotRun(
+        success=not failure, reason=failure, phases=phases, log=log, plan=plan, path=path,
+        squeeze=float(squeeze), squeeze_window=tuple(float(v) for v in window),
+        knife_motion_before_pivot_m=float(knife_motion), psi=float(psi), p0=p0,
+        wall_s=_time.perf_counter() - wall0, sim_s=float(data.time), warnings=warnings,
+        extra={"saturated": saturated_any[: log.n], "window": window_model, "psi_geometry": float(plan.geometry.psi) if plan else np.nan,
+               "stopped_at_touch_s": stop_at},
+    )
+
+
+def _edge_margin(spec: KnifeSpec, pinch: Pinch) -> float:
+    """How far a contact can creep across the handle's side before it reaches the edge [m]:
+    from the contact to the nearer end of the side's width (the thickness, 2b)."""
+    b = spec.handle.thickness / 2
+    return float(b - abs(pinch.p1[2]))
+
+
+def _max_probe_motion(log: EpisodeLog, probes: np.ndarray, com: np.ndarray, i0: int, i1: int) -> float:
+    """Largest displacement of the point or the butt between ticks i0 and i1 [m]."""
+    R0, o0 = log.R[i0], log.c[i0] - log.R[i0] @ com
+    start = o0 + probes @ R0.T
+    worst = 0.0
+    for i in range(i0, min(i1, log.n)):
+        o = log.c[i] - log.R[i] @ com
+        worst = max(worst, float(np.max(np.linalg.norm(o + probes @ log.R[i].T - start, axis=1))))
+    return worst
+
+
+def _palm_pose(robot, palm_id: int) -> tuple[np.ndarray, np.ndarray]:
+    return robot.data.xpos[palm_id].copy(), robot.data.xmat[palm_id].reshape(3, 3).copy()
+
+
+def _at_squeeze(sol, n1: np.ndarray, squeeze: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """The point of the solution line where the thumb's normal force equals the squeeze."""
+    f_star, f_hat = np.asarray(sol.f_star), np.asarray(sol.f_hat)
+    slope = float(f_hat[1:4] @ n1)
+    lam = (squeeze - float(f_star[1:4] @ n1)) / slope if abs(slope) > 1e-12 else sol.lam
+    x = f_star + lam * f_hat
+    return x[1:4].copy(), x[4:7].copy(), float(x[0])
+
+
+def _arm_target(path: PivotPath, sample, t: float, palm0_pos: np.ndarray, palm0_rot: np.ndarray) -> PoseTarget:
+    """The paper's p_a(t), R_a(t) (II-F) with exact velocity and acceleration."""
+    s0 = path.sample(0.0)
+    p0 = s0.p0
+    w, wd = sample.omega, sample.omega_dot
+    if t <= path.t1:
+        turn = sample.R @ s0.R.T
+        r = turn @ (palm0_pos - p0)
+        return PoseTarget(position=p0 + r, rotation=turn @ palm0_rot, linear_velocity=np.cross(w, r),
+                          angular_velocity=w.copy(), linear_acceleration=np.cross(wd, r) + np.cross(w, np.cross(w, r)),
+                          angular_acceleration=wd.copy())
+    s1 = path.sample(path.t1)
+    turn1 = s1.R @ s0.R.T
+    pa1 = p0 + turn1 @ (palm0_pos - p0)
+    r1 = sample.p1 - p0
+    return PoseTarget(position=pa1 + sample.p1 - s1.p1, rotation=turn1 @ palm0_rot, linear_velocity=np.cross(w, r1),
+                      linear_acceleration=np.cross(wd, r1) + np.cross(w, np.cross(w, r1)))
+
+
+__all__ = ["PHASES", "PivotRun", "PivotSettings", "PivotTiming", "PhaseRecord", "run_pivot"]

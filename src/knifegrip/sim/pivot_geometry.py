@@ -1,0 +1,151 @@
+"""Kinematic checks of a pinch before anything moves: ψ, clearance and the reach of fingers 3-5.
+
+During K1 → K2 the hand translates without turning while the knife turns about the
+antipodal line ℓ; relative to the hand, the knife turns about ℓ by the pivot angle. So the
+pivot's end ψ (paper II-A) is found in the hand's frame: turn the knife about ℓ, from the
+pinch pose, in the sense that lifts its butt, until its handle first touches a hand link
+other than the two pinching fingertips (the palm or a knuckle: "the handle's end meets the
+palm"). At that pose the fingers 3-5 must be able to reach the handle, or phase 2 cannot
+wrap them around it (grasp_findings.md).
+
+Everything runs on a private `MjData` of a contact-free model copy with `mj_geomDistance`.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from knifegrip.sim.shadow_hand import FINGER_JOINTS
+
+PIVOT_STEP = np.radians(0.25)
+"""Resolution of the ψ sweep [rad]."""
+PSI_MAX = np.radians(80.0)
+"""Largest pivot angle searched [rad]."""
+_DISTANCE_CUTOFF = 0.2  # [m]; larger distances are reported as the cutoff
+
+PINCHING_GEOMS = ("rh_C_thdistal", "rh_C_ffdistal")
+"""The fingertips that hold the handle; their contact is the pinch, not an obstruction."""
+
+WRAP_FINGERS = ("mf", "rf", "lf")
+
+
+@dataclass(frozen=True)
+class PivotGeometry:
+    """What the hand's geometry says about a pinch."""
+
+    psi: float
+    """Pivot angle at which the handle first meets the hand [rad] (NaN: not within PSI_MAX)."""
+    stop_geom: str
+    """The hand geom it meets ('' if none)."""
+    rotation_axis: np.ndarray
+    """Unit axis (world) about which the knife turns relative to the hand, through p1."""
+    start_clearance: dict[str, float]
+    """Smallest distance at the pinch pose [m]: 'hand-knife' (non-pinching links), 'hand-board'."""
+    reach_margin: dict[str, float]
+    """Per finger 3-5: how deep [m] its links could press into the handle at ψ (> 0: reaches)."""
+
+    @property
+    def fingers_reach(self) -> bool:
+        return all(v > 0.0 for v in self.reach_margin.values())
+
+
+class PivotGeometryChecker:
+    """Distance queries between the knife and the hand on a private copy of the model."""
+
+    def __init__(self, model: mujoco.MjModel, knife_body: str = "knife", board_geom: str = "board") -> None:
+        self.model = copy.copy(model)
+        self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        body = m.body(knife_body)
+        self._knife_qadr = int(m.jnt_qposadr[int(body.jntadr[0])])
+        self._knife_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body.id]
+        self._handle = m.geom(f"{knife_body}_handle").id
+        self._board = m.geom(board_geom).id
+        hand = [g for g in range(m.ngeom) if m.geom(g).name.startswith("rh_C_")]
+        pinching = {m.geom(n).id for n in PINCHING_GEOMS}
+        self._obstacles = [g for g in hand if g not in pinching]
+        self._hand = hand
+        self._fromto = np.zeros(6)
+
+    def _distance(self, g1: int, g2: int) -> float:
+        return float(mujoco.mj_geomDistance(self.model, self.data, g1, g2, _DISTANCE_CUTOFF, self._fromto))
+
+    def _set(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray) -> None:
+        self.data.qpos[:] = qpos
+        self.data.qpos[self._knife_qadr : self._knife_qadr + 3] = knife_pos
+        self.data.qpos[self._knife_qadr + 3 : self._knife_qadr + 7] = Rotation.from_matrix(knife_rot).as_quat(scalar_first=True)
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def check(
+        self,
+        qpos: np.ndarray,
+        knife_pos: np.ndarray,
+        knife_rot: np.ndarray,
+        p1: np.ndarray,
+        p2: np.ndarray,
+        butt: np.ndarray,
+    ) -> PivotGeometry:
+        """Sweep the pivot from the pinch posture `qpos` (robot joints set, knife at its pose).
+
+        Args:
+            qpos: full qpos with the robot in the pinch posture.
+            knife_pos, knife_rot: knife pose at the pinch (world).
+            p1, p2: world contact points (ℓ through them).
+            butt: the handle's end in the knife frame (to pick the sense that lifts it).
+        """
+        self._set(qpos, knife_pos, knife_rot)
+        clearance = {
+            "hand-knife": min(self._distance(g, k) for g in self._obstacles for k in self._knife_geoms),
+            "hand-board": min(self._distance(g, self._board) for g in self._hand),
+        }
+        axis = (p2 - p1) / np.linalg.norm(p2 - p1)
+        butt_w = knife_pos + knife_rot @ butt
+        if np.cross(axis, butt_w - p1)[2] < 0:  # turn so that the butt rises
+            axis = -axis
+        psi, stop = np.nan, ""
+        for angle in np.arange(PIVOT_STEP, PSI_MAX + 1e-12, PIVOT_STEP):
+            pos, rot = _turned(knife_pos, knife_rot, p1, axis, angle)
+            self._set(qpos, pos, rot)
+            hits = [g for g in self._obstacles if self._distance(g, self._handle) <= 0.0]
+            if hits:
+                psi, stop = float(angle), self.model.geom(hits[0]).name
+                break
+        reach = {}
+        if np.isfinite(psi):
+            pos, rot = _turned(knife_pos, knife_rot, p1, axis, psi)
+            reach = {f: self._reach(qpos, pos, rot, f) for f in WRAP_FINGERS}
+        return PivotGeometry(psi=psi, stop_geom=stop, rotation_axis=axis, start_clearance=clearance, reach_margin=reach)
+
+    def _reach(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray, finger: str) -> float:
+        """Deepest penetration into the handle over a grid of the finger's flexion [m]."""
+        m = self.model
+        joints = [m.joint(n) for n in FINGER_JOINTS[finger]]
+        geoms = [g for g in self._hand if m.geom(g).name.split("_C_")[1].startswith(finger)]
+        adr = {j.name: int(j.qposadr[0]) for j in joints}
+        q = qpos.copy()
+        best = -np.inf
+        prefix = f"rh_{finger.upper()}"
+        abduction = m.joint(f"{prefix}J4").range
+        for j4 in np.linspace(abduction[0], abduction[1], 5):
+            for j3 in np.linspace(0.0, m.joint(f"{prefix}J3").range[1], 13):
+                for j2 in np.linspace(0.0, m.joint(f"{prefix}J2").range[1], 13):
+                    q[adr[f"{prefix}J4"]], q[adr[f"{prefix}J3"]] = j4, j3
+                    q[adr[f"{prefix}J2"]] = q[adr[f"{prefix}J1"]] = j2
+                    self._set(q, knife_pos, knife_rot)
+                    depth = -min(self._distance(g, self._handle) for g in geoms)
+                    best = max(best, depth)
+        return float(best)
+
+
+def _turned(pos: np.ndarray, rot: np.ndarray, point: np.ndarray, axis: np.ndarray, angle: float) -> tuple[np.ndarray, np.ndarray]:
+    turn = Rotation.from_rotvec(axis * angle).as_matrix()
+    return point + turn @ (pos - point), turn @ rot
+
+
+__all__ = ["PivotGeometry", "PivotGeometryChecker", "PINCHING_GEOMS", "PIVOT_STEP", "PSI_MAX"]

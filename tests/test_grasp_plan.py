@@ -1,0 +1,43 @@
+"""Pinch choice and initial finger placement (paper II-B)."""
+
+import numpy as np
+import pytest
+
+from knifegrip.geometry import BUILTIN_KNIVES, choose_pinch_pair, pinch_at, resolve_knife
+from knifegrip.sim.grasp_plan import MIN_BOARD_CLEARANCE, MIN_KNIFE_CLEARANCE, MIN_REACH, plan_grasp
+from knifegrip.sim.placement import NORMAL_TOLERANCE, POSITION_TOLERANCE
+from knifegrip.sim.scene import SceneConfig, compile_scene
+
+
+@pytest.mark.parametrize("name", BUILTIN_KNIVES)
+def test_zero_section_angle_is_the_antipodal_pair(name):
+    spec = resolve_knife(name)
+    pair, pinch = choose_pinch_pair(spec), pinch_at(spec)
+    np.testing.assert_allclose(pinch.p1[:2], pair.p1, atol=1e-15)
+    np.testing.assert_allclose(pinch.p2[:2], pair.p2, atol=1e-15)
+    assert pinch.lean == pytest.approx(0.0, abs=1e-7)
+
+
+@pytest.mark.parametrize("angle", [-0.5, -0.2, 0.3])
+def test_tilted_section_keeps_opposite_normals_and_central_symmetry(angle):
+    pinch = pinch_at(resolve_knife("chef"), section_angle=angle)
+    np.testing.assert_allclose(pinch.n1, -pinch.n2, atol=1e-15)
+    np.testing.assert_allclose(pinch.p1[1:], -pinch.p2[1:], atol=1e-15)
+    # the normal is the ellipse's: perpendicular to its tangent at p1
+    a, b = 0.013, 0.010
+    tangent = np.array([0.0, -a * np.sin(angle), b * np.cos(angle)])
+    assert abs(pinch.n1 @ tangent) < 1e-15
+
+
+@pytest.mark.parametrize("yaw", [0.0, 20.0])
+def test_plan_meets_the_contact_equations_and_the_phase_two_checks(yaw):
+    scene = compile_scene(SceneConfig(knife=resolve_knife("chef"), knife_yaw_deg=yaw))
+    data = scene.make_data()
+    plan = plan_grasp(scene, data.xpos[scene.knife_body_id].copy(), data.xmat[scene.knife_body_id].reshape(3, 3).copy(),
+                      data.qpos.copy(), np.array(scene.config.arm_home))
+    assert np.all(plan.grasp.position_error_m < POSITION_TOLERANCE)
+    assert np.all(plan.grasp.normal_error_rad < NORMAL_TOLERANCE)
+    assert plan.geometry.start_clearance["hand-knife"] >= MIN_KNIFE_CLEARANCE
+    assert plan.geometry.start_clearance["hand-board"] >= MIN_BOARD_CLEARANCE
+    assert all(m >= MIN_REACH for m in plan.geometry.reach_margin.values())
+    assert set(plan.geometry.reach_margin) == {"mf", "rf", "lf"}
