@@ -38,7 +38,7 @@ from knifegrip.planning.pivot_path import PivotPath, plan_pivot
 from knifegrip.planning.timing import quintic_profile
 from knifegrip.sim.episode_log import EpisodeLog
 from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, plan_grasp
-from knifegrip.sim.placement import PLACEMENT_JOINTS, Placement, cap_point
+from knifegrip.sim.placement import Placement, cap_point
 from knifegrip.sim.scene import Scene
 from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
 from knifegrip.sim.truth import ContactTruth
@@ -183,7 +183,6 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotR
     log = EpisodeLog(n_ticks, phase_names=PHASES)
     phases: list[PhaseRecord] = []
 
-    home_q = data.qpos.copy()
     reading = sensors.read(data)
     hold = JointHold(robot, arm_ref=reading.arm_q, hand_ref=reading.hand_q)
     params = ContactForceParams(mass=mp.mass, mu=scene.config.contact.mu, eta=scene.config.contact.eta, kappa=settings.kappa)
@@ -199,7 +198,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotR
     tactile_names = [model.geom(int(g)).name for g in sensors.layout.tactile_geoms]
     other_slots = np.array([k for k, n in enumerate(tactile_names) if n not in ("rh_C_thdistal", "rh_C_ffdistal")])
     failure = ""
-    probes = np.array([point_p0(spec), handle_end(spec)])
+    point_k = point_p0(spec)  # once: the loop needs it every tick
+    probes = np.array([point_k, handle_end(spec)])
     pre_pivot_ref = None
     knife_motion = 0.0
     psi = np.nan
@@ -211,7 +211,6 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotR
     n1_k = n2_k = None
     k_phase = 0
     phase_start = 0.0
-    saturated_any = np.zeros(n_ticks, dtype=bool)
 
     def begin(name: str, t: float) -> None:
         nonlocal k_phase, phase_start
@@ -223,7 +222,6 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotR
 
     begin("settle", 0.0)
     tick = 0
-    warnings0 = 0
     while tick < n_ticks:
         t = float(data.time)
         reading = sensors.read(data)
@@ -249,7 +247,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotR
                 # Drive the pivot a little past the first touch so the handle seats on the hand.
                 psi = plan.geometry.psi + np.radians(settings.psi_overshoot_deg)
                 n1_k, n2_k = plan.pinch.n1, plan.pinch.n2
-                path = plan_pivot(k_rot, k_pos, point_p0(spec), mp.com, plan.pinch.p1, plan.pinch.p2,
+                path = plan_pivot(k_rot, k_pos, point_k, mp.com, plan.pinch.p1, plan.pinch.p2,
                                   phi=np.radians(settings.phi_deg), psi=psi, t01=timing.t01, t12=timing.t12)
                 p0 = path.sample(0.0).p0.copy()
                 R1 = path.sample(path.t1).R.copy()
@@ -306,7 +304,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotR
                 if np.all(np.isfinite(measured)):
                     k_rot, k_pos = reading.knife_rot, reading.knife_pos
                     c1, c2 = ((m - k_pos) @ k_rot for m in measured)
-                    path = plan_pivot(k_rot, k_pos, point_p0(spec), mp.com, c1, c2, phi=np.radians(settings.phi_deg),
+                    path = plan_pivot(k_rot, k_pos, point_k, mp.com, c1, c2, phi=np.radians(settings.phi_deg),
                                       psi=psi, t01=timing.t01, t12=timing.t12)
                     R1 = path.sample(path.t1).R.copy()
                     x_w = path.world_frame.rotation[:, 0].copy()
@@ -347,6 +345,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotR
             log.pivot_angle_des[tick] = _pivot_angle(sample.R, R1, x_w) if tau_path > path.t1 else 0.0
             log.palm_pos_des[tick] = target.position
             palm_pos, palm_rot = _palm_pose(robot, palm_id)
+            log.palm_pos[tick] = palm_pos
             log.palm_rot_err[tick] = np.linalg.norm(Rotation.from_matrix(target.rotation @ palm_rot.T).as_rotvec())
             if name == "pivot" and (t >= phase_start + path.duration - 1e-9 or (frozen and t >= phase_start + stop_at + STOP_SETTLE)):
                 begin("hold", t)
@@ -355,7 +354,6 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotR
 
         ctrl, sat = wiring.actuators.ctrl(arm_tau, hand_tau)
         data.ctrl[:] = ctrl
-        saturated_any[tick] = bool(sat.any())
 
         # log (truth for the judge; the controllers never read it)
         forces = truth.forces(data)
@@ -365,13 +363,13 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotR
         log.R[tick] = R
         log.c[tick] = reading.knife_pos + R @ mp.com
         log.omega[tick] = reading.knife_ang_vel
-        log.tip[tick] = reading.knife_pos + R @ point_p0(spec)
+        log.tip[tick] = reading.knife_pos + R @ point_k
         log.f0[tick] = forces[0, 2]
         log.f1[tick] = forces[1]
         log.f2[tick] = forces[2]
         log.tau_arm[tick] = ctrl[wiring.actuators.motor_ids[:6]]
         log.ctrl_hand[tick] = ctrl[wiring.actuators.motor_ids[6:]]
-        log.saturated[tick] = saturated_any[tick]
+        log.saturated[tick] = bool(sat.any())
         log.thumb_contact[tick] = np.linalg.norm(forces[1]) > 0
         log.index_contact[tick] = np.linalg.norm(forces[2]) > 0
         log.board_contact[tick] = forces[0, 2] > 0
@@ -382,7 +380,6 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotR
                 log.thumb_normal_des[tick] = cmd.thumb_force
         if plan is not None and PHASES[k_phase] in ("pivot", "hold"):
             log.pivot_angle[tick] = _pivot_angle(R, R1, x_w)
-            log.palm_pos[tick] = _palm_pose(robot, palm_id)[0]
         log.commit(tick)
         mujoco.mj_step(model, data)
         tick += 1
@@ -407,7 +404,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotR
         squeeze=float(squeeze), squeeze_window=tuple(float(v) for v in window),
         knife_motion_before_pivot_m=float(knife_motion), psi=float(psi), p0=p0,
         wall_s=_time.perf_counter() - wall0, sim_s=float(data.time), warnings=warnings,
-        extra={"saturated": saturated_any[: log.n], "window": window_model, "psi_geometry": float(plan.geometry.psi) if plan else np.nan,
+        extra={"window": window_model, "psi_geometry": float(plan.geometry.psi) if plan else np.nan,
                "stopped_at_touch_s": stop_at},
     )
 
