@@ -21,6 +21,7 @@ Phases and their controllers:
 from __future__ import annotations
 
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -50,6 +51,11 @@ STOP_SETTLE = 0.1
 """Time the frozen pivot target is held before the hold phase starts [s]."""
 
 PHASES = ("settle", "approach", "descend", "close", "preload", "pivot", "hold")
+
+TickObserver = Callable[[mujoco.MjData, str, EpisodeLog, int], None]
+"""Called once per control tick, after the tick's `ctrl` is set and logged and before the
+step, with (data, phase name, log, tick). For video, live progress, viewers and benchmarks:
+it must only read `data` (the episode's result must not depend on who watches)."""
 
 
 @dataclass(frozen=True)
@@ -163,8 +169,11 @@ def _pivot_angle(R: np.ndarray, R1: np.ndarray, axis: np.ndarray) -> float:
     return float(Rotation.from_matrix(R @ R1.T).as_rotvec() @ axis)
 
 
-def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotRun:
-    """Run phase 1 on `scene` and return the log and the outcome (never raises for a failed grasp)."""
+def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
+              observer: TickObserver | None = None) -> PivotRun:
+    """Run phase 1 on `scene` and return the log and the outcome (never raises for a failed grasp).
+
+    `observer`, if given, is called every control tick (see `TickObserver`)."""
     wall0 = _time.perf_counter()
     model = scene.model
     data = scene.make_data()
@@ -381,6 +390,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings()) -> PivotR
         if plan is not None and PHASES[k_phase] in ("pivot", "hold"):
             log.pivot_angle[tick] = _pivot_angle(R, R1, x_w)
         log.commit(tick)
+        if observer is not None:
+            observer(data, PHASES[k_phase], log, tick)
         mujoco.mj_step(model, data)
         tick += 1
         # early stop: the knife is dropped or the point leaves the board for good
@@ -459,4 +470,4 @@ def _arm_target(path: PivotPath, sample, t: float, palm0_pos: np.ndarray, palm0_
                       linear_acceleration=np.cross(wd, r1) + np.cross(w, np.cross(w, r1)))
 
 
-__all__ = ["PHASES", "PivotRun", "PivotSettings", "PivotTiming", "PhaseRecord", "run_pivot"]
+__all__ = ["PHASES", "PivotRun", "PivotSettings", "PivotTiming", "PhaseRecord", "TickObserver", "run_pivot"]
