@@ -69,6 +69,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print only the report, as JSON")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.add_argument("--out", default="runs/default", help="output directory")
+
+    from knifegrip.bench import add_arguments as add_bench_arguments  # noqa: PLC0415
+
+    p = sub.add_parser("bench", help="time an episode, the bare physics, the controller and the solvers")
+    add_bench_arguments(p)
     return parser
 
 

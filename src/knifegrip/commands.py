@@ -26,8 +26,14 @@ from knifegrip.sim.contact import ContactSettings
 
 
 def dispatch(args: argparse.Namespace) -> int:
-    handlers = {"knives": knives, "scene": scene, "run": run}
+    handlers = {"knives": knives, "scene": scene, "run": run, "bench": bench}
     return handlers[args.command](args)
+
+
+def bench(args: argparse.Namespace) -> int:
+    from knifegrip import bench as bench_module  # noqa: PLC0415
+
+    return bench_module.run(args)
 
 
 def _contact(args: argparse.Namespace) -> ContactSettings:
