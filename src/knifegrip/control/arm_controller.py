@@ -54,7 +54,7 @@ import mujoco
 import numpy as np
 
 from knifegrip.control.robot_model import load_sensed_state
-from knifegrip.control.sensing import Reading, SensorLayout
+from knifegrip.control.sensing import Reading, SensorLayout, as_slice
 from knifegrip.errors import ParameterError
 from knifegrip.planning.timing import quintic_profile
 
@@ -222,6 +222,9 @@ class ArmController:
                 f"the arm controller needs 6 arm joints, the layout has {len(self._arm)}."
             )
         self._arm_block = np.ix_(self._arm, self._arm)
+        arm_cols = as_slice(self._arm)
+        self._arm_cols = arm_cols
+        self._arm_square = (arm_cols, arm_cols) if isinstance(arm_cols, slice) else self._arm_block
         self._kp = np.asarray(config.kp, dtype=float)
         self._kd = np.asarray(config.kd, dtype=float)
         self._ki = np.asarray(config.ki, dtype=float)
@@ -240,6 +243,13 @@ class ArmController:
         self._reg = config.pinv_damping**2 * np.eye(6)
         self._gram = np.zeros((6, 6))
         self._task = np.zeros(6)
+        # F order: the layout `jac[:, arm]` had, so the BLAS products take the same path
+        self._j_a = np.zeros((6, 6), order="F")
+        self._j_s = np.zeros((6, 6), order="F")
+        self._mass_a = np.zeros((6, 6))
+        self._alpha = np.zeros(6)
+        self._limit = float(config.integral_limit)
+        self._kp_l, self._kd_l, self._ki_l = (g.tolist() for g in (self._kp, self._kd, self._ki))
         self._last_time: float | None = None
 
     @property
@@ -271,7 +281,10 @@ class ArmController:
 
     def joint_torques(self, reading: Reading, target: PoseTarget) -> np.ndarray:
         """tau_a for the six arm joints [N m] (before actuator limits), eq. (6) inverted."""
-        m, d, arm = self._model, self._data, self._arm
+        # Element-wise arithmetic runs on Python floats (the same IEEE operations as numpy's,
+        # without ~1 us of call overhead per 6-vector); products stay numpy calls on arrays of
+        # the same layout, so the torques are bit for bit those of the plain numpy form.
+        m, d = self._model, self._data
         self._load(reading)
         pos, rot = self._frame_pose()
 
@@ -289,24 +302,26 @@ class ArmController:
         mujoco.mj_jac(m, d, jac[:3], jac[3:], pos, self._frame_body)
         mujoco.mj_jacDot(m, d, jac_dot[:3], jac_dot[3:], pos, self._frame_body)
         qvel = d.qvel
-        twist = jac @ qvel
-        bias_acc = jac_dot @ qvel
-        ed = self._error_dot
-        ed[:3] = target.linear_velocity - twist[:3]
-        ed[3:] = target.angular_velocity - twist[3:]
+        twist = (jac @ qvel).tolist()
+        bias_acc = (jac_dot @ qvel).tolist()
+        v_d = (*target.linear_velocity.tolist(), *target.angular_velocity.tolist())
+        ed = [a - b for a, b in zip(v_d, twist)]
+        self._error_dot[:] = ed
 
+        e_l = e.tolist()
+        integral = self._integral
         if self._last_time is not None:
-            self._integral += (reading.time - self._last_time) * e
-            limit = self.config.integral_limit
-            np.clip(self._integral, -limit, limit, out=self._integral)
+            dt, limit = reading.time - self._last_time, self._limit
+            integral[:] = [min(max(i + dt * x, -limit), limit) for i, x in zip(integral.tolist(), e_l)]
         self._last_time = reading.time
 
-        alpha = self._kp * e + self._kd * ed + self._ki * self._integral
-        alpha[:3] += target.linear_acceleration
-        alpha[3:] += target.angular_acceleration
-        alpha -= bias_acc
+        a_d = (*target.linear_acceleration.tolist(), *target.angular_acceleration.tolist())
+        alpha = self._alpha
+        alpha[:] = [kp * x + kd * xd + ki * i + a - b for kp, kd, ki, x, xd, i, a, b in zip(
+            self._kp_l, self._kd_l, self._ki_l, e_l, ed, integral.tolist(), a_d, bias_acc)]
 
-        j_a = jac[:, arm]
+        j_a = self._j_a
+        j_a[:] = jac[:, self._arm_cols]
         gram = self._gram
         np.matmul(j_a, j_a.T, out=gram)
         gram += self._reg
@@ -317,7 +332,10 @@ class ArmController:
             qacc = np.linalg.lstsq(j_a, alpha, rcond=None)[0]
 
         mujoco.mj_fullM(m, d, self._mass)
-        tau = self._mass[self._arm_block] @ qacc + d.qfrc_bias[arm] - d.qfrc_passive[arm]
+        mass_a = self._mass_a
+        mass_a[:] = self._mass[self._arm_square]
+        cols = self._arm_cols
+        tau = mass_a @ qacc + d.qfrc_bias[cols] - d.qfrc_passive[cols]
         if self.config.load == "sensor":
             tau += self._sensor_torque(reading)
         return tau
@@ -331,7 +349,9 @@ class ArmController:
         w[3:] = site_rot @ reading.ft_torque
         jac_s = self._jac_s
         mujoco.mj_jacSite(m, d, jac_s[:3], jac_s[3:], self._ft_site)
-        return jac_s[:, self._arm].T @ w
+        j_s = self._j_s
+        j_s[:] = jac_s[:, self._arm_cols]
+        return j_s.T @ w
 
     def _load(self, reading: Reading) -> None:
         load_sensed_state(self._model, self._data, self._layout, reading)

@@ -3,7 +3,10 @@
 A real controller evaluates the robot's mass matrix, bias forces and Jacobians from a model
 fed with the encoder readings. So does this one: it keeps a private `MjData` (never the
 simulation's) of the same `MjModel` with contacts and equality constraints switched off, writes
-the sensed joint state into it and runs only the position/velocity stages of the pipeline.
+the sensed joint state into it and runs only the stages of the position/velocity pipeline that
+the controllers read (kinematics, centres of mass, composite inertia M, com velocities, passive
+forces, RNE bias: the same functions `mj_fwdPosition`/`mj_fwdVelocity` call, so the same
+numbers, without the camera, tendon, factorisation, collision and transmission stages).
 Writing into this private data moves nothing in the simulation.
 """
 
@@ -62,12 +65,18 @@ def load_sensed_state(
 ) -> None:
     """Write the sensed joint state into a controller's PRIVATE data and run the position and
     velocity stages (kinematics, Jacobians, M, bias). Never pass the simulation's data."""
-    data.qpos[layout.arm_qpos] = reading.arm_q
-    data.qpos[layout.hand_qpos] = reading.hand_q
-    data.qvel[layout.arm_dof] = reading.arm_qd
-    data.qvel[layout.hand_dof] = reading.hand_qd
-    mujoco.mj_fwdPosition(model, data)
-    mujoco.mj_fwdVelocity(model, data)
+    ix = layout.index
+    qpos, qvel = data.qpos, data.qvel
+    qpos[ix.arm_qpos] = reading.arm_q
+    qpos[ix.hand_qpos] = reading.hand_q
+    qvel[ix.arm_dof] = reading.arm_qd
+    qvel[ix.hand_dof] = reading.hand_qd
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    mujoco.mj_crb(model, data)
+    mujoco.mj_comVel(model, data)
+    mujoco.mj_passive(model, data)
+    mujoco.mj_rne(model, data, 0, data.qfrc_bias)
 
 
 def _controller_copy(model: mujoco.MjModel) -> mujoco.MjModel:

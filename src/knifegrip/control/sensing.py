@@ -10,9 +10,20 @@ here writes to the simulation.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
+
+
+class JointIndex(NamedTuple):
+    """The layout's joint addresses as slices where they are runs (a view instead of a gather)."""
+
+    arm_qpos: slice | np.ndarray
+    arm_dof: slice | np.ndarray
+    hand_qpos: slice | np.ndarray
+    hand_dof: slice | np.ndarray
 
 
 @dataclass(frozen=True)
@@ -64,6 +75,11 @@ class SensorLayout:
             tactile_geoms=np.array([model.geom(n).id for n in tactile_geoms], dtype=int),
         )
 
+    @cached_property
+    def index(self) -> JointIndex:
+        """The joint addresses for indexing in the loop (same elements as the arrays)."""
+        return JointIndex(*(as_slice(a) for a in (self.arm_qpos, self.arm_dof, self.hand_qpos, self.hand_dof)))
+
 
 @dataclass
 class Reading:
@@ -95,16 +111,29 @@ class Reading:
 
 
 class Sensors:
-    """Reads a `Reading` from the simulation; the one door between physics and control."""
+    """Reads a `Reading` from the simulation; the one door between physics and control.
+
+    A read costs a few microseconds plus ~1 us per contact: index arrays become slices where
+    they are contiguous, and the contact loop runs on Python lists (geom ids, slots, bodies)
+    with `mj_contactForce` called only for contacts between the knife and a tactile geom."""
 
     def __init__(self, model: mujoco.MjModel, layout: SensorLayout) -> None:
         self._model = model
         self._layout = layout
         n = len(layout.tactile_geoms)
-        self._geom_slot = np.full(model.ngeom, -1, dtype=int)
-        self._geom_slot[layout.tactile_geoms] = np.arange(n)
+        self._n = n
+        slot = np.full(model.ngeom, -1, dtype=int)
+        slot[layout.tactile_geoms] = np.arange(n)
+        self._geom_slot: list[int] = slot.tolist()
+        self._knife_geom: list[bool] = (model.geom_bodyid == layout.knife_body).tolist()
         self._wrench = np.zeros(6)
         self._rot9 = np.zeros(9)
+        self._arm_q, self._arm_v, self._hand_q, self._hand_v = layout.index
+        self._force = slice(layout.force_adr, layout.force_adr + 3)
+        self._torque = slice(layout.torque_adr, layout.torque_adr + 3)
+        kq, kv = layout.knife_qpos, layout.knife_dof
+        self._knife_pos, self._knife_quat = slice(kq, kq + 3), slice(kq + 3, kq + 7)
+        self._knife_lin, self._knife_ang = slice(kv, kv + 3), slice(kv + 3, kv + 6)
 
     @property
     def layout(self) -> SensorLayout:
@@ -112,55 +141,66 @@ class Sensors:
 
     def read(self, data: mujoco.MjData) -> Reading:
         """Sample all sensors from `data` (after `mj_step`/`mj_forward`)."""
-        lay = self._layout
         # Encoders and vision sample the state at data.time, i.e. after the last step
         # (qpos, qvel); the F/T sensor and the tactile contacts were evaluated inside that
         # step, at its start: they lag by one physics step (2 ms), like a real sensor bus.
-        kq, kv = lay.knife_qpos, lay.knife_dof
-        mujoco.mju_quat2Mat(self._rot9, np.ascontiguousarray(data.qpos[kq + 3 : kq + 7]))
+        qpos, qvel, sensor = data.qpos, data.qvel, data.sensordata
+        mujoco.mju_quat2Mat(self._rot9, qpos[self._knife_quat])
         knife_rot = self._rot9.reshape(3, 3).copy()
         force, point, normal = self._tactile(data)
         return Reading(
             time=float(data.time),
-            arm_q=data.qpos[lay.arm_qpos].copy(),
-            arm_qd=data.qvel[lay.arm_dof].copy(),
-            hand_q=data.qpos[lay.hand_qpos].copy(),
-            hand_qd=data.qvel[lay.hand_dof].copy(),
-            ft_force=data.sensordata[lay.force_adr : lay.force_adr + 3].copy(),
-            ft_torque=data.sensordata[lay.torque_adr : lay.torque_adr + 3].copy(),
-            knife_pos=data.qpos[kq : kq + 3].copy(),
+            arm_q=qpos[self._arm_q].copy(),
+            arm_qd=qvel[self._arm_v].copy(),
+            hand_q=qpos[self._hand_q].copy(),
+            hand_qd=qvel[self._hand_v].copy(),
+            ft_force=sensor[self._force].copy(),
+            ft_torque=sensor[self._torque].copy(),
+            knife_pos=qpos[self._knife_pos].copy(),
             knife_rot=knife_rot,
-            knife_lin_vel=data.qvel[kv : kv + 3].copy(),
-            knife_ang_vel=knife_rot @ data.qvel[kv + 3 : kv + 6],
+            knife_lin_vel=qvel[self._knife_lin].copy(),
+            knife_ang_vel=knife_rot @ qvel[self._knife_ang],
             tactile_force=force,
             tactile_point=point,
             tactile_normal_force=normal,
         )
 
     def _tactile(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        n = len(self._layout.tactile_geoms)
+        n = self._n
         force = np.zeros((n, 3))
         moment_sum = np.zeros((n, 3))
         normal = np.zeros(n)
-        kb = self._layout.knife_body
-        body_of = self._model.geom_bodyid
-        for i in range(data.ncon):
-            c = data.contact[i]
-            g1, g2 = c.geom[0], c.geom[1]
-            s1, s2 = self._geom_slot[g1], self._geom_slot[g2]
-            if s1 >= 0 and body_of[g2] == kb:
-                slot, sign = s1, -1.0  # contact force acts from geom1 on geom2
-            elif s2 >= 0 and body_of[g1] == kb:
-                slot, sign = s2, 1.0
-            else:
-                continue
-            mujoco.mj_contactForce(self._model, data, i, self._wrench)
-            frame = c.frame.reshape(3, 3)
-            f_world = sign * (frame.T @ self._wrench[:3])
-            force[slot] += f_world
-            normal[slot] += self._wrench[0]
-            moment_sum[slot] += self._wrench[0] * c.pos
-        with np.errstate(invalid="ignore", divide="ignore"):
-            point = moment_sum / normal[:, None]
-        point[normal <= 0] = np.nan
+        point = np.full((n, 3), np.nan)
+        touched: set[int] = set()
+        if data.ncon:
+            contacts = data.contact
+            slot_of, knife = self._geom_slot, self._knife_geom
+            frames = pos = None
+            w = self._wrench
+            for i, (g1, g2) in enumerate(contacts.geom.tolist()):
+                s1, s2 = slot_of[g1], slot_of[g2]
+                if s1 >= 0 and knife[g2]:
+                    slot, sign = s1, -1.0  # contact force acts from geom1 on geom2
+                elif s2 >= 0 and knife[g1]:
+                    slot, sign = s2, 1.0
+                else:
+                    continue
+                if frames is None:
+                    frames, pos = contacts.frame, contacts.pos
+                mujoco.mj_contactForce(self._model, data, i, w)
+                force[slot] += sign * (frames[i].reshape(3, 3).T @ w[:3])
+                normal[slot] += w[0]
+                moment_sum[slot] += w[0] * pos[i]
+                touched.add(slot)
+        for slot in touched:
+            if normal[slot] > 0:
+                point[slot] = moment_sum[slot] / normal[slot]
         return force, point, normal
+
+
+def as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """A slice for a run of consecutive indices (a view, no gather), else the index array."""
+    idx = np.asarray(idx, dtype=int)
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx

@@ -33,6 +33,7 @@ from knifegrip.control.finger_controller import FingerCommand, FingerGains, Fing
 from knifegrip.control.joint_hold import JointHold
 from knifegrip.geometry import handle_end, mass_properties, point_p0
 from knifegrip.geometry import KnifeSpec, Pinch
+from knifegrip.geometry.vec3 import cross3
 from knifegrip.mechanics.contact_forces import ContactForceParams, solve_contact_forces
 from knifegrip.mechanics.squeeze_window import choose_squeeze, squeeze_window
 from knifegrip.planning.pivot_path import PivotPath, plan_pivot
@@ -165,8 +166,28 @@ def _fingertip_points(scene: Scene, wiring: Wiring, placement: Placement) -> tup
     return tips[0], tips[1]
 
 
-def _pivot_angle(R: np.ndarray, R1: np.ndarray, axis: np.ndarray) -> float:
-    return float(Rotation.from_matrix(R @ R1.T).as_rotvec() @ axis)
+def _rotvecs(matrices: list[np.ndarray]) -> np.ndarray:
+    """Rotation vectors of rotation matrices, one scipy call for all (row k = that of matrix k)."""
+    return Rotation.from_matrix(np.array(matrices)).as_rotvec() if matrices else np.zeros((0, 3))
+
+
+def _log_angles(log: EpisodeLog, pivoted: np.ndarray, past_k1: np.ndarray, palm_rot_err: np.ndarray,
+                R1: np.ndarray, x_w: np.ndarray) -> None:
+    """Fill the logged angles of the committed rows: the pivot angle about x_w since K1 (rows
+    logged in the pivot or hold phase), and, on rows that ran the pivot controller, the desired
+    one (0 before K1) and the palm's orientation error (rotation vector of R_a,d R_a^T given).
+    Row by row the same operations as one scipy call per tick, bit for bit."""
+    n = log.n
+    rows = np.flatnonzero(np.isin(log.phase[:n], (PHASES.index("pivot"), PHASES.index("hold"))))
+    for k, v in zip(rows, _rotvecs([log.R[k] @ R1.T for k in rows])):
+        log.pivot_angle[k] = float(v @ x_w)
+    ran = np.flatnonzero(pivoted[:n])
+    log.pivot_angle_des[ran] = 0.0
+    late = ran[past_k1[ran]]
+    for k, v in zip(late, _rotvecs([log.R_des[k] @ R1.T for k in late])):
+        log.pivot_angle_des[k] = float(v @ x_w)
+    for k, v in zip(ran, _rotvecs([palm_rot_err[k] for k in ran])):
+        log.palm_rot_err[k] = np.linalg.norm(v)
 
 
 def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
@@ -217,6 +238,11 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     x_w = np.array([1.0, 0.0, 0.0])
     palm_id = model.body("rh_palm").id
     palm0_pos = palm0_rot = None
+    palm_path: _PalmPath | None = None
+    # Logged angles are computed after the loop, in one batch (scipy rotations cost ~70 us each).
+    pivoted = np.zeros(n_ticks, dtype=bool)  # the tick ran the pivot/hold controller
+    past_k1 = np.zeros(n_ticks, dtype=bool)
+    palm_rot_err = np.zeros((n_ticks, 3, 3))
     n1_k = n2_k = None
     k_phase = 0
     phase_start = 0.0
@@ -319,6 +345,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                     x_w = path.world_frame.rotation[:, 0].copy()
                 arm_ctrl = ArmController(model, sensors.layout, settings.arm)
                 pre_pivot_ref = (reading.knife_pos.copy(), reading.knife_rot.copy())
+                palm_path = _PalmPath(path, palm0_pos, palm0_rot)
                 begin("pivot", t)
         elif name in ("pivot", "hold"):
             tau_path = min(t - phases[PHASES.index("pivot")].t_start, path.duration)
@@ -333,7 +360,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             if frozen:
                 zero = np.zeros(3)
                 sample = sample._replace(omega=zero, omega_dot=zero, c_dot=zero, c_ddot=zero)
-            target = _arm_target(path, sample, tau_path, palm0_pos, palm0_rot)
+            target = palm_path.target(sample, tau_path)
             arm_tau = arm_ctrl.joint_torques(reading, target)
             n1, n2 = sample.R @ n1_k, sample.R @ n2_k
             spin = float(sample.omega @ x_w) if tau_path > path.t1 else 0.0
@@ -341,8 +368,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                                        n1=n1, n2=n2, Q=sample.R @ mp.inertia @ sample.R.T, omega=sample.omega,
                                        omega_dot=sample.omega_dot, relative_spin=spin)
             f1_d, f2_d, f0_d = _at_squeeze(sol, n1, squeeze)
-            v1 = np.cross(sample.omega, sample.p1 - sample.p0)
-            v2 = np.cross(sample.omega, sample.p2 - sample.p0)
+            v1 = cross3(sample.omega, sample.p1 - sample.p0)
+            v2 = cross3(sample.omega, sample.p2 - sample.p0)
             cmd = FingerCommand(sample.p1, sample.p2, n1, squeeze, f1_d, f2_d, v1, v2)
             hand_tau = pinch_ctrl.joint_torques(reading, cmd, robot_updated=True)
             log.f0_des[tick] = f0_d
@@ -351,11 +378,11 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             log.c_des[tick] = sample.c
             log.R_des[tick] = sample.R
             log.omega_des[tick] = sample.omega
-            log.pivot_angle_des[tick] = _pivot_angle(sample.R, R1, x_w) if tau_path > path.t1 else 0.0
+            pivoted[tick], past_k1[tick] = True, tau_path > path.t1
             log.palm_pos_des[tick] = target.position
             palm_pos, palm_rot = _palm_pose(robot, palm_id)
             log.palm_pos[tick] = palm_pos
-            log.palm_rot_err[tick] = np.linalg.norm(Rotation.from_matrix(target.rotation @ palm_rot.T).as_rotvec())
+            palm_rot_err[tick] = target.rotation @ palm_rot.T
             if name == "pivot" and (t >= phase_start + path.duration - 1e-9 or (frozen and t >= phase_start + stop_at + STOP_SETTLE)):
                 begin("hold", t)
             elif name == "hold" and t >= phase_start + timing.hold - 1e-9:
@@ -387,8 +414,6 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             log.thumb_normal[tick] = pinch_ctrl.last_thumb_force
             if cmd is not None and cmd.thumb_force is not None:
                 log.thumb_normal_des[tick] = cmd.thumb_force
-        if plan is not None and PHASES[k_phase] in ("pivot", "hold"):
-            log.pivot_angle[tick] = _pivot_angle(R, R1, x_w)
         log.commit(tick)
         if observer is not None:
             observer(data, PHASES[k_phase], log, tick)
@@ -405,6 +430,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 break
     if phases:
         phases[-1].t_end = float(data.time)
+    _log_angles(log, pivoted, past_k1, palm_rot_err, R1, x_w)
     # motion of the knife between the settled pose and the start of the pivot
     if plan is not None and pre_pivot_ref is not None:
         i0, i1 = int(round(timing.settle / dt)), int(round(t_pivot_start / dt))
@@ -451,23 +477,33 @@ def _at_squeeze(sol, n1: np.ndarray, squeeze: float) -> tuple[np.ndarray, np.nda
     return x[1:4].copy(), x[4:7].copy(), float(x[0])
 
 
-def _arm_target(path: PivotPath, sample, t: float, palm0_pos: np.ndarray, palm0_rot: np.ndarray) -> PoseTarget:
-    """The paper's p_a(t), R_a(t) (II-F) with exact velocity and acceleration."""
-    s0 = path.sample(0.0)
-    p0 = s0.p0
-    w, wd = sample.omega, sample.omega_dot
-    if t <= path.t1:
-        turn = sample.R @ s0.R.T
-        r = turn @ (palm0_pos - p0)
-        return PoseTarget(position=p0 + r, rotation=turn @ palm0_rot, linear_velocity=np.cross(w, r),
-                          angular_velocity=w.copy(), linear_acceleration=np.cross(wd, r) + np.cross(w, np.cross(w, r)),
-                          angular_acceleration=wd.copy())
-    s1 = path.sample(path.t1)
-    turn1 = s1.R @ s0.R.T
-    pa1 = p0 + turn1 @ (palm0_pos - p0)
-    r1 = sample.p1 - p0
-    return PoseTarget(position=pa1 + sample.p1 - s1.p1, rotation=turn1 @ palm0_rot, linear_velocity=np.cross(w, r1),
-                      linear_acceleration=np.cross(wd, r1) + np.cross(w, np.cross(w, r1)))
+class _PalmPath:
+    """The paper's p_a(t), R_a(t) (II-F) along one pivot path, with exact velocity and
+    acceleration; what depends only on the path and the palm's start pose is computed once."""
+
+    def __init__(self, path: PivotPath, palm0_pos: np.ndarray, palm0_rot: np.ndarray) -> None:
+        s0, s1 = path.sample(0.0), path.sample(path.t1)
+        self._t1 = path.t1
+        self._p0, self._R0T = s0.p0, s0.R.T
+        self._palm0_rot = palm0_rot
+        self._arm = palm0_pos - s0.p0
+        turn1 = s1.R @ s0.R.T
+        self._pa1 = s0.p0 + turn1 @ self._arm
+        self._p1_at_k1 = s1.p1
+        self._rot1 = turn1 @ palm0_rot
+
+    def target(self, sample, t: float) -> PoseTarget:
+        """The palm's target at path time `t` [s] for the path's `sample` there."""
+        w, wd = sample.omega, sample.omega_dot
+        if t <= self._t1:
+            turn = sample.R @ self._R0T
+            r = turn @ self._arm
+            return PoseTarget(position=self._p0 + r, rotation=turn @ self._palm0_rot, linear_velocity=cross3(w, r),
+                              angular_velocity=w.copy(), linear_acceleration=cross3(wd, r) + cross3(w, cross3(w, r)),
+                              angular_acceleration=wd.copy())
+        r1 = sample.p1 - self._p0
+        return PoseTarget(position=self._pa1 + sample.p1 - self._p1_at_k1, rotation=self._rot1.copy(),
+                          linear_velocity=cross3(w, r1), linear_acceleration=cross3(wd, r1) + cross3(w, cross3(w, r1)))
 
 
 __all__ = ["PHASES", "PivotRun", "PivotSettings", "PivotTiming", "PhaseRecord", "TickObserver", "run_pivot"]

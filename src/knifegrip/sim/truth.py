@@ -25,25 +25,32 @@ class ContactTruth:
             if name.startswith("rh_C_"):
                 self._group[g] = 1 if name == "rh_C_thdistal" else 2 if name == "rh_C_ffdistal" else 3
         self._wrench = np.zeros(6)
+        self._group_of: list[int] = self._group.tolist()
+        self._knife_geom: list[bool] = (model.geom_bodyid == knife_body).tolist()
         self.hand_geoms: set[int] = set()
 
     def forces(self, data: mujoco.MjData) -> np.ndarray:
         """(4, 3) world force on the knife from each group [N]; `hand_geoms` lists the other links touching."""
         out = np.zeros((4, 3))
         self.hand_geoms = set()
-        body = self._model.geom_bodyid
-        for i in range(data.ncon):
-            c = data.contact[i]
-            g1, g2 = int(c.geom[0]), int(c.geom[1])
-            if body[g2] == self._knife and self._group[g1] >= 0:
-                group, sign, other = self._group[g1], 1.0, g1
-            elif body[g1] == self._knife and self._group[g2] >= 0:
-                group, sign, other = self._group[g2], -1.0, g2
+        if not data.ncon:
+            return out
+        contacts = data.contact
+        group_of, knife = self._group_of, self._knife_geom
+        frames = None
+        w = self._wrench
+        for i, (g1, g2) in enumerate(contacts.geom.tolist()):
+            if knife[g2] and group_of[g1] >= 0:
+                group, sign, other = group_of[g1], 1.0, g1
+            elif knife[g1] and group_of[g2] >= 0:
+                group, sign, other = group_of[g2], -1.0, g2
             else:
                 continue
-            mujoco.mj_contactForce(self._model, data, i, self._wrench)
+            if frames is None:
+                frames = contacts.frame
+            mujoco.mj_contactForce(self._model, data, i, w)
             # The contact force acts from geom1 on geom2, in the contact frame.
-            out[group] += sign * (c.frame.reshape(3, 3).T @ self._wrench[:3])
+            out[group] += sign * (frames[i].reshape(3, 3).T @ w[:3])
             if group == 3:
                 self.hand_geoms.add(other)
         return out
