@@ -128,8 +128,10 @@ class ActuatorMap:
         Raises:
             ParameterError: `arm_tau` or `hand_tau` has the wrong shape.
         """
-        arm_tau = np.asarray(arm_tau, dtype=float)
-        hand_tau = np.asarray(hand_tau, dtype=float)
+        if not (isinstance(arm_tau, np.ndarray) and arm_tau.dtype == np.float64):
+            arm_tau = np.asarray(arm_tau, dtype=float)
+        if not (isinstance(hand_tau, np.ndarray) and hand_tau.dtype == np.float64):
+            hand_tau = np.asarray(hand_tau, dtype=float)
         if arm_tau.shape != (self.n_arm,):
             raise ParameterError(f"arm_tau must have shape ({self.n_arm},), got {arm_tau.shape}.")
         if hand_tau.shape != (self.n_hand,):
@@ -154,7 +156,7 @@ class ActuatorMap:
             ParameterError: `arm_tau` or `hand_tau` has the wrong shape.
         """
         wanted = self.motor_torques(arm_tau, hand_tau) * self.scale
-        clipped = np.clip(wanted, self.low, self.high)
+        clipped = np.minimum(np.maximum(wanted, self.low), self.high)  # np.clip, without its overhead
         ctrl = np.zeros(self.nu)
         ctrl[self.motor_ids] = clipped
         return ctrl, clipped != wanted

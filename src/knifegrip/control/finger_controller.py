@@ -117,6 +117,8 @@ class PinchController:
         self._int_ff = np.zeros(3)
         self._int_force = 0.0
         self._last_time: float | None = None
+        self._n_hand = n_hand
+        self._finger_dofs = {t.body_id: robot.layout.hand_dof[t.hand_columns] for t in (thumb, index)}
         self.last_points: tuple[np.ndarray, np.ndarray] = (np.zeros(3), np.zeros(3))
         self.last_thumb_force = 0.0
 
@@ -131,13 +133,12 @@ class PinchController:
         data = self._robot.data
         rot = data.xmat[tip.body_id].reshape(3, 3)
         point = data.xpos[tip.body_id] + rot @ tip.local_point
-        jac = self._robot.point_jacobian(point, tip.body_id)[:3]
-        lay = self._robot.layout
+        jac = self._robot.point_jacobian_translation(point, tip.body_id)
         vel = jac @ data.qvel
         # Only the finger's own joints push on its tip: the wrist is held, the arm is the
         # arm controller's.
-        hand_jac = np.zeros((3, len(lay.hand_dof)))
-        hand_jac[:, tip.hand_columns] = jac[:, lay.hand_dof[tip.hand_columns]]
+        hand_jac = np.zeros((3, self._n_hand))
+        hand_jac[:, tip.hand_columns] = jac[:, self._finger_dofs[tip.body_id]]
         return point, vel, hand_jac
 
     def joint_torques(self, reading: Reading, command: FingerCommand, *, robot_updated: bool = False) -> np.ndarray:
@@ -156,9 +157,9 @@ class PinchController:
         self.last_points = (p_th, p_ff)
 
         n = command.thumb_normal
-        across = np.eye(3) - np.outer(n, n)
+        across = _across(n)
         e_th = command.thumb_point - p_th
-        self._int_th = np.clip(self._int_th + e_th * dt, -g.integral_limit, g.integral_limit)
+        self._int_th = _clip(self._int_th + e_th * dt, g.integral_limit)
         measured = float(reading.tactile_normal_force[self.thumb.tactile_slot])
         self.last_thumb_force = measured
         position = g.kp * e_th + g.ki * self._int_th - g.kd * (v_th - command.thumb_velocity)
@@ -166,17 +167,30 @@ class PinchController:
             f_th = position + command.thumb_feedforward
         else:
             error = command.thumb_force - measured
-            self._int_force = float(np.clip(self._int_force + error * dt, -g.force_integral_limit, g.force_integral_limit))
+            self._int_force = min(max(self._int_force + error * dt, -g.force_integral_limit), g.force_integral_limit)
             normal_force = command.thumb_force + g.force_kp * error + g.force_ki * self._int_force
             f_th = across @ (position + command.thumb_feedforward)
             f_th += n * (max(normal_force, 0.0) - g.force_kd * float(n @ (v_th - command.thumb_velocity)))
 
         e_ff = command.index_point - p_ff
-        self._int_ff = np.clip(self._int_ff + e_ff * dt, -g.integral_limit, g.integral_limit)
+        self._int_ff = _clip(self._int_ff + e_ff * dt, g.integral_limit)
         f_ff = command.index_feedforward + g.kp * e_ff + g.ki * self._int_ff - g.kd * (v_ff - command.index_velocity)
 
         tau += j_th.T @ f_th + j_ff.T @ f_ff
         return tau
+
+
+def _across(n: np.ndarray) -> np.ndarray:
+    """I - n n^T (3x3), the same operations as ``np.eye(3) - np.outer(n, n)`` on floats."""
+    a, b, c = n.tolist()
+    ab, ac, bc = a * b, a * c, b * c
+    return np.array(((1.0 - a * a, 0.0 - ab, 0.0 - ac), (0.0 - b * a, 1.0 - b * b, 0.0 - bc),
+                     (0.0 - c * a, 0.0 - c * b, 1.0 - c * c)))
+
+
+def _clip(v: np.ndarray, limit: float) -> np.ndarray:
+    """`np.clip(v, -limit, limit)` without its Python-level overhead."""
+    return np.minimum(np.maximum(v, -limit), limit)
 
 
 __all__ = ["FingerCommand", "FingerGains", "FingertipPoint", "PinchController"]

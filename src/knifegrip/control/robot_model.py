@@ -53,6 +53,13 @@ class RobotModel:
         mujoco.mj_jacSite(self.model, self.data, jac[:3], jac[3:], site_id)
         return jac
 
+    def point_jacobian_translation(self, point: np.ndarray, body_id: int) -> np.ndarray:
+        """(3, nv) translational Jacobian of a world point fixed to a body (rows 0-2 of
+        `point_jacobian`, the rotational rows not computed)."""
+        jac = np.zeros((3, self.nv))
+        mujoco.mj_jac(self.model, self.data, jac, None, point, body_id)
+        return jac
+
     def point_jacobian(self, point: np.ndarray, body_id: int) -> np.ndarray:
         """(6, nv) Jacobian of a world point fixed to a body."""
         jac = np.zeros((6, self.nv))

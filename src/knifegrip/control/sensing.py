@@ -166,35 +166,46 @@ class Sensors:
         )
 
     def _tactile(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        # Sums run on Python floats per touched slot (the same additions, in contact order, as
+        # numpy rows would do) and become arrays once at the end.
         n = self._n
         force = np.zeros((n, 3))
-        moment_sum = np.zeros((n, 3))
-        normal = np.zeros(n)
         point = np.full((n, 3), np.nan)
-        touched: set[int] = set()
-        if data.ncon:
-            contacts = data.contact
-            slot_of, knife = self._geom_slot, self._knife_geom
-            frames = pos = None
-            w = self._wrench
-            for i, (g1, g2) in enumerate(contacts.geom.tolist()):
-                s1, s2 = slot_of[g1], slot_of[g2]
-                if s1 >= 0 and knife[g2]:
-                    slot, sign = s1, -1.0  # contact force acts from geom1 on geom2
-                elif s2 >= 0 and knife[g1]:
-                    slot, sign = s2, 1.0
-                else:
-                    continue
-                if frames is None:
-                    frames, pos = contacts.frame, contacts.pos
-                mujoco.mj_contactForce(self._model, data, i, w)
-                force[slot] += sign * (frames[i].reshape(3, 3).T @ w[:3])
-                normal[slot] += w[0]
-                moment_sum[slot] += w[0] * pos[i]
-                touched.add(slot)
-        for slot in touched:
-            if normal[slot] > 0:
-                point[slot] = moment_sum[slot] / normal[slot]
+        normal = np.zeros(n)
+        if not data.ncon:
+            return force, point, normal
+        contacts = data.contact
+        slot_of, knife = self._geom_slot, self._knife_geom
+        frames = pos = None
+        w = self._wrench
+        sums: dict[int, list[float]] = {}  # slot -> [fx, fy, fz, normal, mx, my, mz]
+        for i, (g1, g2) in enumerate(contacts.geom.tolist()):
+            s1, s2 = slot_of[g1], slot_of[g2]
+            if s1 >= 0 and knife[g2]:
+                slot, sign = s1, -1.0  # contact force acts from geom1 on geom2
+            elif s2 >= 0 and knife[g1]:
+                slot, sign = s2, 1.0
+            else:
+                continue
+            if frames is None:
+                frames, pos = contacts.frame, contacts.pos
+            mujoco.mj_contactForce(self._model, data, i, w)
+            fx, fy, fz = (frames[i].reshape(3, 3).T @ w[:3]).tolist()
+            f_n = float(w[0])
+            px, py, pz = pos[i].tolist()
+            acc = sums.setdefault(slot, [0.0] * 7)
+            acc[0] += sign * fx
+            acc[1] += sign * fy
+            acc[2] += sign * fz
+            acc[3] += f_n
+            acc[4] += f_n * px
+            acc[5] += f_n * py
+            acc[6] += f_n * pz
+        for slot, (fx, fy, fz, f_n, mx, my, mz) in sums.items():
+            force[slot] = (fx, fy, fz)
+            normal[slot] = f_n
+            if f_n > 0:
+                point[slot] = (mx / f_n, my / f_n, mz / f_n)
         return force, point, normal
 
 

@@ -132,6 +132,7 @@ class _JointTracker:
         self.t0, self.T = t0, duration
         self.kp, self.kd = 400.0, 40.0
         self.hkp, self.hkd = 2.0, 0.05
+        self._arm_block = np.ix_(wiring.robot.layout.arm_dof, wiring.robot.layout.arm_dof)
 
     def torques(self, reading, *, hand: bool = True) -> tuple[np.ndarray, np.ndarray]:
         robot = self._w.robot
@@ -139,7 +140,7 @@ class _JointTracker:
         s, sd, sdd = quintic_profile(min(max(reading.time - self.t0, 0.0), self.T), self.T)
         dq = self.q1 - self.q0
         q_d, qd_d, qdd_d = self.q0 + s * dq, sd * dq, sdd * dq
-        mass = robot.mass_matrix()[np.ix_(lay.arm_dof, lay.arm_dof)]
+        mass = robot.mass_matrix()[self._arm_block]
         bias = robot.bias()
         acc = qdd_d + self.kp * (q_d - reading.arm_q) + self.kd * (qd_d - reading.arm_qd)
         arm = mass @ acc + bias[lay.arm_dof]

@@ -39,6 +39,7 @@ class ContactTruth:
         group_of, knife = self._group_of, self._knife_geom
         frames = None
         w = self._wrench
+        sums = [[0.0, 0.0, 0.0] for _ in range(4)]  # Python floats: the same additions as numpy rows
         for i, (g1, g2) in enumerate(contacts.geom.tolist()):
             if knife[g2] and group_of[g1] >= 0:
                 group, sign, other = group_of[g1], 1.0, g1
@@ -50,9 +51,14 @@ class ContactTruth:
                 frames = contacts.frame
             mujoco.mj_contactForce(self._model, data, i, w)
             # The contact force acts from geom1 on geom2, in the contact frame.
-            out[group] += sign * (frames[i].reshape(3, 3).T @ w[:3])
+            fx, fy, fz = (frames[i].reshape(3, 3).T @ w[:3]).tolist()
+            acc = sums[group]
+            acc[0] += sign * fx
+            acc[1] += sign * fy
+            acc[2] += sign * fz
             if group == 3:
                 self.hand_geoms.add(other)
+        out[:] = sums
         return out
 
 
