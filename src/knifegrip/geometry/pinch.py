@@ -12,6 +12,7 @@ top and bottom faces, the farthest from the faces' edges. p1 is the spine-side c
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import brentq
@@ -55,8 +56,12 @@ def choose_pinch_pair(spec: KnifeSpec, *, behind_heel: float | None = None) -> A
     return pair if pair.p1[1] > pair.p2[1] else pair.swapped()
 
 
+@lru_cache(maxsize=64)
 def _across_height(spec: KnifeSpec) -> AntipodalFamily:
-    """The handle's continuum of antipodal pairs whose line ℓ runs along y."""
+    """The handle's continuum of antipodal pairs whose line ℓ runs along y.
+
+    Cached per knife (specs are frozen, families immutable): the grasp planner asks for pinches
+    of one knife at many section angles, and the search costs ~0.1 s."""
     found = antipodal_pairs(knife_outline(spec), part="handle")
     for family in found.families:
         if abs(family.first.n1[1]) >= 1 - _ACROSS and abs(family.last.n1[1]) >= 1 - _ACROSS:
