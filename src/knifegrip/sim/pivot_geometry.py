@@ -72,6 +72,8 @@ class PivotGeometryChecker:
         self._obstacles = [g for g in hand if g not in pinching]
         self._hand = hand
         self._fromto = np.zeros(6)
+        self._rot: np.ndarray | None = None
+        self._quat = np.zeros(4)
 
     def _distance(self, g1: int, g2: int) -> float:
         return float(mujoco.mj_geomDistance(self.model, self.data, g1, g2, _DISTANCE_CUTOFF, self._fromto))
@@ -79,7 +81,9 @@ class PivotGeometryChecker:
     def _set(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray) -> None:
         self.data.qpos[:] = qpos
         self.data.qpos[self._knife_qadr : self._knife_qadr + 3] = knife_pos
-        self.data.qpos[self._knife_qadr + 3 : self._knife_qadr + 7] = Rotation.from_matrix(knife_rot).as_quat(scalar_first=True)
+        if self._rot is None or not np.array_equal(self._rot, knife_rot):  # the reach sweeps keep one pose
+            self._rot, self._quat = np.array(knife_rot), Rotation.from_matrix(knife_rot).as_quat(scalar_first=True)
+        self.data.qpos[self._knife_qadr + 3 : self._knife_qadr + 7] = self._quat
         mujoco.mj_kinematics(self.model, self.data)
 
     def check(
