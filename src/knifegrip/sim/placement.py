@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
+from functools import lru_cache
 
 import mujoco
 import numpy as np
@@ -85,19 +86,26 @@ class Placement:
         return np.array([values.get(name, 0.0) for name in HAND_JOINTS])
 
 
+@lru_cache(maxsize=None)
+def _cap_axes(finger: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Capsule axis, pad normal, side (axis x pad) and tip centre of a fingertip (read-only)."""
+    tip = FINGERTIPS[finger]
+    axis, pad = np.array(tip.axis, dtype=float), np.array(tip.pad_normal, dtype=float)
+    out = (axis, pad, np.cross(axis, pad), np.array(tip.tip_center, dtype=float))
+    for a in out:
+        a.flags.writeable = False
+    return out
+
+
 def cap_point(finger: str, theta: float, phi: float) -> tuple[np.ndarray, np.ndarray]:
     """Point and outward normal of a fingertip's tip cap at spherical angles (θ, φ), body frame."""
-    tip = FINGERTIPS[finger]
-    axis, pad = np.asarray(tip.axis), np.asarray(tip.pad_normal)
-    side = np.cross(axis, pad)
+    axis, pad, side, center = _cap_axes(finger)
     normal = np.cos(theta) * axis + np.sin(theta) * (np.cos(phi) * pad + np.sin(phi) * side)
-    return np.asarray(tip.tip_center) + tip.radius * normal, normal
+    return center + FINGERTIPS[finger].radius * normal, normal
 
 
 def _cap_derivatives(finger: str, theta: float, phi: float) -> tuple[np.ndarray, np.ndarray]:
-    tip = FINGERTIPS[finger]
-    axis, pad = np.asarray(tip.axis), np.asarray(tip.pad_normal)
-    side = np.cross(axis, pad)
+    axis, pad, side, _ = _cap_axes(finger)
     dn_dtheta = -np.sin(theta) * axis + np.cos(theta) * (np.cos(phi) * pad + np.sin(phi) * side)
     dn_dphi = np.sin(theta) * (-np.sin(phi) * pad + np.cos(phi) * side)
     return dn_dtheta, dn_dphi
@@ -163,11 +171,21 @@ class PlacementSolver:
             x0[16:] = [np.radians(60.0), 0.0, np.radians(60.0), 0.0]
         x0 = np.clip(x0, self.lower + 1e-9, self.upper - 1e-9)
 
+        last: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+        def evaluate(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            # least_squares asks for the Jacobian at the point it just evaluated: one pass for both
+            key = x.tobytes()
+            if key not in last:
+                last.clear()
+                last[key] = self._residual(x, targets, palm_rotation, posture)
+            return last[key]
+
         def residual(x: np.ndarray) -> np.ndarray:
-            return self._residual(x, targets, palm_rotation, posture)[0]
+            return evaluate(x)[0].copy()
 
         def jacobian(x: np.ndarray) -> np.ndarray:
-            return self._residual(x, targets, palm_rotation, posture)[1]
+            return evaluate(x)[1].copy()
 
         sol = least_squares(
             residual, x0, jac=jacobian, bounds=(self.lower, self.upper), xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=400
