@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from knifegrip.control.robot_model import RobotModel
-from knifegrip.control.sensing import Reading
+from knifegrip.control.sensing import Reading, as_slice
 
 
 @dataclass(frozen=True)
@@ -118,7 +118,8 @@ class PinchController:
         self._int_force = 0.0
         self._last_time: float | None = None
         self._n_hand = n_hand
-        self._finger_dofs = {t.body_id: robot.layout.hand_dof[t.hand_columns] for t in (thumb, index)}
+        self._finger_index = {t.body_id: (as_slice(t.hand_columns), as_slice(robot.layout.hand_dof[t.hand_columns]))
+                              for t in (thumb, index)}
         self.last_points: tuple[np.ndarray, np.ndarray] = (np.zeros(3), np.zeros(3))
         self.last_thumb_force = 0.0
 
@@ -138,7 +139,8 @@ class PinchController:
         # Only the finger's own joints push on its tip: the wrist is held, the arm is the
         # arm controller's.
         hand_jac = np.zeros((3, self._n_hand))
-        hand_jac[:, tip.hand_columns] = jac[:, self._finger_dofs[tip.body_id]]
+        columns, dofs = self._finger_index[tip.body_id]
+        hand_jac[:, columns] = jac[:, dofs]
         return point, vel, hand_jac
 
     def joint_torques(self, reading: Reading, command: FingerCommand, *, robot_updated: bool = False) -> np.ndarray:

@@ -407,8 +407,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
         log.tau_arm[tick] = ctrl[wiring.actuators.motor_ids[:6]]
         log.ctrl_hand[tick] = ctrl[wiring.actuators.motor_ids[6:]]
         log.saturated[tick] = bool(sat.any())
-        log.thumb_contact[tick] = np.linalg.norm(forces[1]) > 0
-        log.index_contact[tick] = np.linalg.norm(forces[2]) > 0
+        log.thumb_contact[tick] = forces[1] @ forces[1] > 0  # |f| > 0 (norm is sqrt of this dot)
+        log.index_contact[tick] = forces[2] @ forces[2] > 0
         log.board_contact[tick] = forces[0, 2] > 0
         log.palm_contact[tick] = bool(truth.hand_geoms)
         if pinch_ctrl is not None:
