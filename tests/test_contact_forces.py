@@ -507,3 +507,4 @@ def test_retiming_validates_inputs():
         PathSamples(**{**samples.__dict__, "Q": np.zeros((5, 3))})
     with pytest.raises(ParameterError, match="duration"):
         retime_path(params, pivot_sampler(0.2), duration=0.0, n_samples=5)
+

@@ -70,8 +70,8 @@ soft-finger cone couples them (a contact slipping in torsion also creeps under t
 shared/reference/pivot_findings.md), so feasibility here is necessary, not sufficient, for the
 simulated pivot; ``kappa < 1`` is a crude margin for that.
 
-The solver is scalar Python on floats (no numpy calls but the three output arrays): about 25 us
-per solve, validated inputs included.
+The solver is scalar Python on floats (`_solve`, on packed inputs; no numpy calls but the output
+array): about 15 us per solve, validated inputs included.
 """
 
 from __future__ import annotations
@@ -192,7 +192,6 @@ class ContactForceSolution:
 
 Vec = tuple[float, float, float]
 
-
 def _cross(a: Vec, b: Vec) -> Vec:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
@@ -201,20 +200,11 @@ def _dot(a: Vec, b: Vec) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def _vec3(name: str, value: ArrayLike) -> Vec:
+def _vec3(name: str, value: ArrayLike) -> np.ndarray:
     arr = value if isinstance(value, np.ndarray) else np.asarray(value, dtype=float)
     if arr.shape != (3,):
         raise ParameterError(f"{name} must have shape (3,), got {arr.shape}.")
-    x, y, z = arr.tolist()
-    return (x, y, z)
-
-
-def _mat3(name: str, value: ArrayLike) -> tuple[Vec, Vec, Vec]:
-    arr = value if isinstance(value, np.ndarray) else np.asarray(value, dtype=float)
-    if arr.shape != (3, 3):
-        raise ParameterError(f"{name} must have shape (3, 3), got {arr.shape}.")
-    a, b, c = arr.tolist()
-    return (a[0], a[1], a[2]), (b[0], b[1], b[2]), (c[0], c[1], c[2])
+    return arr
 
 
 def _torsion_vectors(
@@ -230,23 +220,30 @@ def _torsion_vectors(
     return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
 
 
-def _check_inputs(vectors: tuple[Vec, ...], q: tuple[Vec, Vec, Vec], spin: float) -> None:
+_NAMES = ("r0", "r1", "r2", "n1", "n2", "omega", "omega_dot")
+_N_IN = 37
+"""Packed inputs: r0, r1, r2, n1, n2, omega, omega_dot (3 each), Q (9, row-major), relative
+spin, mass, eta, gravity, mu_eff, f0_min, 1.0 for the paper's torsion model (else 0.0)."""
+_N_OUT = 33
+"""Packed outputs: x (7), f_star (7), f_hat (7), lo, hi, lam, f1.n1, f2.n2, residual, and the
+three intervals (f0, cone1, cone2: lo, hi each)."""
+
+
+def _check_inputs(inp: list[float]) -> None:
     """Raise ParameterError on a non-finite input or a normal that is not of unit length."""
-    total = spin
-    for v in vectors:
-        total += v[0] + v[1] + v[2]
-    for row in q:
-        total += row[0] + row[1] + row[2]
-    if not math.isfinite(total):  # rare: find the culprit (a finite overflow passes)
-        names = ("r0", "r1", "r2", "n1", "n2", "omega", "omega_dot", "Q", "Q", "Q")
-        for name, v in zip(names, vectors + q):
+    if not math.isfinite(sum(inp[:31])):  # rare: find the culprit (a finite overflow passes)
+        for k, name in enumerate(_NAMES):
+            v = tuple(inp[3 * k : 3 * k + 3])
             if not all(math.isfinite(c) for c in v):
                 raise ParameterError(f"{name} has a non-finite entry: {v}.")
-        if not math.isfinite(spin):
-            raise ParameterError(f"relative_spin = {spin} is not finite.")
-    for name, n in (("n1", vectors[3]), ("n2", vectors[4])):
-        if abs(math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) - 1.0) > UNIT_TOL:
-            raise ParameterError(f"{name} = {n} must be a unit vector.")
+        if not all(math.isfinite(c) for c in inp[21:30]):
+            raise ParameterError(f"Q has a non-finite entry: {np.reshape(inp[21:30], (3, 3)).tolist()}.")
+        if not math.isfinite(inp[30]):
+            raise ParameterError(f"relative_spin = {inp[30]} is not finite.")
+    for name, a in (("n1", 9), ("n2", 12)):
+        x, y, z = inp[a : a + 3]
+        if abs(math.sqrt(x * x + y * y + z * z) - 1.0) > UNIT_TOL:
+            raise ParameterError(f"{name} = {(x, y, z)} must be a unit vector.")
 
 
 def build_system(
@@ -340,61 +337,38 @@ def _cone_interval(a: Vec, b: Vec, n: Vec, mu: float) -> tuple[float, float]:
     return lo, min(hi, r_lo)
 
 
-def solve_contact_forces(
-    params: ContactForceParams,
-    *,
-    r0: ArrayLike,
-    r1: ArrayLike,
-    r2: ArrayLike,
-    n1: ArrayLike,
-    n2: ArrayLike,
-    Q: ArrayLike,
-    omega: ArrayLike,
-    omega_dot: ArrayLike,
-    relative_spin: float,
-) -> ContactForceSolution:
-    """Desired board and finger forces for the pivot (II-D), in closed form (~tens of us).
-
-    Args:
-        params: knife and contact constants.
-        r0, r1, r2: vectors from c to p0, p1, p2, world frame [m], shape (3,).
-        n1, n2: inward unit handle normals at p1, p2, world frame [1], shape (3,).
-        Q: inertia about c in world axes [kg m^2], shape (3, 3).
-        omega: knife angular velocity, world frame [rad/s], shape (3,).
-        omega_dot: knife angular acceleration, world frame [rad/s^2], shape (3,).
-        relative_spin: knife angular velocity about u = (n2 - n1)/|n2 - n1| relative to the
-            hand [rad/s]; only its sign is used (0: no torsion, corrected model).
-
-    Returns:
-        The solution; infeasibility is reported in it, not raised.
-
-    Raises:
-        ParameterError: an input of the wrong shape, non-finite, or a normal not of unit length.
-    """
-    vectors = (
-        _vec3("r0", r0),
-        _vec3("r1", r1),
-        _vec3("r2", r2),
-        _vec3("n1", n1),
-        _vec3("n2", n2),
-        _vec3("omega", omega),
-        _vec3("omega_dot", omega_dot),
-    )
-    q = _mat3("Q", Q)
-    spin = float(relative_spin)
-    _check_inputs(vectors, q, spin)
-    rr0, rr1, rr2, nn1, nn2, w, wd = vectors
-    m = params.mass
-    eta = params.eta
-    tau1, tau2 = _torsion_vectors(params, nn1, nn2, spin)
+def _solve(inp: list[float], out: list[float]) -> bool:  # noqa: C901 - one closed-form solve
+    """The closed-form solve on packed, validated inputs (see `_N_IN`), filling `out` (see
+    `_N_OUT`); False when A is rank-deficient (`out` untouched). Python floats only."""
+    rr0 = (inp[0], inp[1], inp[2])
+    rr1 = (inp[3], inp[4], inp[5])
+    rr2 = (inp[6], inp[7], inp[8])
+    nn1 = (inp[9], inp[10], inp[11])
+    nn2 = (inp[12], inp[13], inp[14])
+    w = (inp[15], inp[16], inp[17])
+    wd = (inp[18], inp[19], inp[20])
+    q0 = (inp[21], inp[22], inp[23])
+    q1 = (inp[24], inp[25], inp[26])
+    q2 = (inp[27], inp[28], inp[29])
+    spin, m, eta, gravity, mu_eff, f0_min = inp[30], inp[31], inp[32], inp[33], inp[34], inp[35]
+    # Torsion directions tau_j (T_j = tau_j n_j^T).
+    zero = (0.0, 0.0, 0.0)
+    if inp[36] != 0.0:
+        tau1, tau2 = nn1, nn2
+    elif spin > 0.0:
+        tau1, tau2 = (-nn1[0], -nn1[1], -nn1[2]), nn2
+    elif spin < 0.0:
+        tau1, tau2 = nn1, (-nn2[0], -nn2[1], -nn2[2])
+    else:
+        tau1, tau2 = zero, zero
 
     # Right-hand side: F (force rows) and M (moment rows).
     a_t = _cross(wd, rr0)
     a_n = _cross(w, _cross(w, rr0))
-    F = (-m * (a_t[0] + a_n[0]), -m * (a_t[1] + a_n[1]), m * params.gravity - m * (a_t[2] + a_n[2]))
-    qw = (_dot(q[0], w), _dot(q[1], w), _dot(q[2], w))
+    F = (-m * (a_t[0] + a_n[0]), -m * (a_t[1] + a_n[1]), m * gravity - m * (a_t[2] + a_n[2]))
+    qw = (_dot(q0, w), _dot(q1, w), _dot(q2, w))
     wqw = _cross(w, qw)
-    M = (_dot(q[0], wd) + wqw[0], _dot(q[1], wd) + wqw[1], _dot(q[2], wd) + wqw[2])
+    M = (_dot(q0, wd) + wqw[0], _dot(q1, wd) + wqw[1], _dot(q2, wd) + wqw[2])
 
     # Eliminate f2 = F - f0 z - f1:  [d | C] (f0, f1) = e, with B_j = [r_j]x - eta tau_j n_j^T.
     # d = r0 x z - B2 z,  C = B1 - B2,  e = M - B2 F.
@@ -445,7 +419,7 @@ def solve_contact_forces(
         (d[0] * d[0] + _dot(c1, c1)) * (d[1] * d[1] + _dot(c2, c2)) * (d[2] * d[2] + _dot(c3, c3))
     )
     if not h_norm2 > RANK_TOL * RANK_TOL * scale2:
-        return _degenerate()
+        return False
 
     # Particular solution: Cramer's rule on the 3x3 minor without the column of largest |h_k|
     # (its determinant is +-h_k); the dropped unknown is set to 0.
@@ -453,15 +427,35 @@ def solve_contact_forces(
     col1 = (c1[0], c2[0], c3[0])
     col2 = (c1[1], c2[1], c3[1])
     col3 = (c1[2], c2[2], c3[2])
-    ah = (abs(h0), abs(h1), abs(h2), abs(h3))
-    k = ah.index(max(ah))
-    ca, cb, cc = ((col1, col2, col3), (col0, col2, col3), (col0, col1, col3), (col0, col1, col2))[k]
+    ah0, ah1, ah2, ah3 = abs(h0), abs(h1), abs(h2), abs(h3)
+    k, best = 0, ah0  # the first largest, as max() and index() pick it
+    if ah1 > best:
+        k, best = 1, ah1
+    if ah2 > best:
+        k, best = 2, ah2
+    if ah3 > best:
+        k, best = 3, ah3
+    if k == 0:
+        ca, cb, cc = col1, col2, col3
+    elif k == 1:
+        ca, cb, cc = col0, col2, col3
+    elif k == 2:
+        ca, cb, cc = col0, col1, col3
+    else:
+        ca, cb, cc = col0, col1, col2
     bxc = _cross(cb, cc)
     cxa = _cross(cc, ca)
     axb = _cross(ca, cb)
     inv_det = 1.0 / _dot(ca, bxc)
     s1, s2, s3 = _dot(e, bxc) * inv_det, _dot(e, cxa) * inv_det, _dot(e, axb) * inv_det
-    y0, y1, y2, y3 = ((0.0, s1, s2, s3), (s1, 0.0, s2, s3), (s1, s2, 0.0, s3), (s1, s2, s3, 0.0))[k]
+    if k == 0:
+        y0, y1, y2, y3 = 0.0, s1, s2, s3
+    elif k == 1:
+        y0, y1, y2, y3 = s1, 0.0, s2, s3
+    elif k == 2:
+        y0, y1, y2, y3 = s1, s2, 0.0, s3
+    else:
+        y0, y1, y2, y3 = s1, s2, s3, 0.0
     xp = (y0, y1, y2, y3, F[0] - y1, F[1] - y2, F[2] - y0 - y3)
     xh = (h0, h1, h2, h3, -h1, -h2, -h0 - h3)
 
@@ -473,37 +467,35 @@ def solve_contact_forces(
     else:
         sign = h0
     inv = (1.0 if sign >= 0.0 else -1.0) / nrm
-    fh = [x * inv for x in xh]
+    for i in range(7):
+        out[14 + i] = xh[i] * inv
     if flat:
-        fh[0] = 0.0
-    proj = sum([a * b for a, b in zip(xp, fh)])
-    fs = [a - proj * b for a, b in zip(xp, fh)]
+        out[14] = 0.0
+    proj = 0.0
+    for i in range(7):
+        proj += xp[i] * out[14 + i]
+    for i in range(7):
+        out[7 + i] = xp[i] - proj * out[14 + i]
+    fs0, fh0 = out[7], out[14]
 
     # Intervals in lambda.
-    mu_eff = params.kappa * params.mu
     inf = math.inf
     if flat:
-        i_f0 = (-inf, inf) if fs[0] > params.f0_min else (inf, -inf)
+        f0_lo, f0_hi = (-inf, inf) if fs0 > f0_min else (inf, -inf)
         lam_target = 0.0
     else:
-        i_f0 = ((params.f0_min - fs[0]) / fh[0], inf)
-        lam_target = (0.5 * m * params.gravity - fs[0]) / fh[0]
-    i_c1 = _cone_interval(fs[1:4], fh[1:4], nn1, mu_eff)
-    i_c2 = _cone_interval(fs[4:7], fh[4:7], nn2, mu_eff)
-    lo = max(i_f0[0], i_c1[0], i_c2[0])
-    hi = min(i_f0[1], i_c1[1], i_c2[1])
-    feasible = lo < hi
-    if feasible:
-        lam = min(max(lam_target, lo), hi)
-        reason, limiting = REASON_OK, ()
-    else:
-        lam = lam_target
-        limiting = _witness((("f0", i_f0), ("cone1", i_c1), ("cone2", i_c2)))
-        reason = _reason(limiting)
+        f0_lo, f0_hi = (f0_min - fs0) / fh0, inf
+        lam_target = (0.5 * m * gravity - fs0) / fh0
+    c1_lo, c1_hi = _cone_interval((out[8], out[9], out[10]), (out[15], out[16], out[17]), nn1, mu_eff)
+    c2_lo, c2_hi = _cone_interval((out[11], out[12], out[13]), (out[18], out[19], out[20]), nn2, mu_eff)
+    lo = max(f0_lo, c1_lo, c2_lo)
+    hi = min(f0_hi, c1_hi, c2_hi)
+    lam = min(max(lam_target, lo), hi) if lo < hi else lam_target
 
     # Forces and the residual of (3) with them.
-    xs = [a + lam * b for a, b in zip(fs, fh)]
-    f0, x1, x2, x3, x4, x5, x6 = xs
+    for i in range(7):
+        out[i] = out[7 + i] + lam * out[14 + i]
+    f0, x1, x2, x3, x4, x5, x6 = out[0], out[1], out[2], out[3], out[4], out[5], out[6]
     fx1 = (x1, x2, x3)
     fx2 = (x4, x5, x6)
     nf1 = _dot(nn1, fx1)
@@ -514,15 +506,72 @@ def solve_contact_forces(
     mx = rr0[1] * f0 + m1[0] + m2[0] - eta * (tau1[0] * nf1 + tau2[0] * nf2) - M[0]
     my = -rr0[0] * f0 + m1[1] + m2[1] - eta * (tau1[1] * nf1 + tau2[1] * nf2) - M[1]
     mz = m1[2] + m2[2] - eta * (tau1[2] * nf1 + tau2[2] * nf2) - M[2]
-    residual = math.sqrt(ex * ex + ey * ey + ez * ez + mx * mx + my * my + mz * mz)
-    x = np.array(xs)
-    f_star = np.array(fs)
-    f_hat = np.array(fh)
-    x.flags.writeable = False
-    f_star.flags.writeable = False
-    f_hat.flags.writeable = False
-    return ContactForceSolution(
-        f0=f0,
+    out[21], out[22], out[23], out[24], out[25] = lo, hi, lam, nf1, nf2
+    out[26] = math.sqrt(ex * ex + ey * ey + ez * ez + mx * mx + my * my + mz * mz)
+    out[27], out[28], out[29], out[30], out[31], out[32] = f0_lo, f0_hi, c1_lo, c1_hi, c2_lo, c2_hi
+    return True
+
+
+def solve_contact_forces(
+    params: ContactForceParams,
+    *,
+    r0: ArrayLike,
+    r1: ArrayLike,
+    r2: ArrayLike,
+    n1: ArrayLike,
+    n2: ArrayLike,
+    Q: ArrayLike,
+    omega: ArrayLike,
+    omega_dot: ArrayLike,
+    relative_spin: float,
+) -> ContactForceSolution:
+    """Desired board and finger forces for the pivot (II-D), in closed form (~15 us).
+
+    Args:
+        params: knife and contact constants.
+        r0, r1, r2: vectors from c to p0, p1, p2, world frame [m], shape (3,).
+        n1, n2: inward unit handle normals at p1, p2, world frame [1], shape (3,).
+        Q: inertia about c in world axes [kg m^2], shape (3, 3).
+        omega: knife angular velocity, world frame [rad/s], shape (3,).
+        omega_dot: knife angular acceleration, world frame [rad/s^2], shape (3,).
+        relative_spin: knife angular velocity about u = (n2 - n1)/|n2 - n1| relative to the
+            hand [rad/s]; only its sign is used (0: no torsion, corrected model).
+
+    Returns:
+        The solution; infeasibility is reported in it, not raised.
+
+    Raises:
+        ParameterError: an input of the wrong shape, non-finite, or a normal not of unit length.
+    """
+    vectors = (r0, r1, r2, n1, n2, omega, omega_dot)
+    if not all(type(v) is np.ndarray and v.shape == (3,) for v in vectors):
+        vectors = tuple(_vec3(name, v) for name, v in zip(_NAMES, vectors))
+    q = Q if isinstance(Q, np.ndarray) else np.asarray(Q, dtype=float)
+    if q.shape != (3, 3):
+        raise ParameterError(f"Q must have shape (3, 3), got {q.shape}.")
+    inp: list[float] = []
+    for v in vectors:
+        inp += v.tolist()
+    inp += q.reshape(9).tolist()
+    inp += (float(relative_spin), params.mass, params.eta, params.gravity, params.kappa * params.mu, params.f0_min,
+            1.0 if params.torsion_model == "paper" else 0.0)
+    _check_inputs(inp)
+    buf = [0.0] * _N_OUT
+    if not _solve(inp, buf):
+        return _degenerate()
+    lo, hi, lam, nf1, nf2, residual, *ends = buf[21:]
+    out = np.array(buf)
+    feasible = lo < hi
+    if feasible:
+        reason, limiting = REASON_OK, ()
+    else:
+        intervals = (("f0", (ends[0], ends[1])), ("cone1", (ends[2], ends[3])), ("cone2", (ends[4], ends[5])))
+        limiting = _witness(intervals)
+        reason = _reason(limiting)
+    out.flags.writeable = False
+    x = out[0:7]
+    return _solution(
+        f0=buf[0],
         f1=x[1:4],
         f2=x[4:7],
         normal_forces=(nf1, nf2),
@@ -532,10 +581,18 @@ def solve_contact_forces(
         reason=reason,
         limiting=limiting,
         residual=residual,
-        f_star=f_star,
-        f_hat=f_hat,
+        f_star=out[7:14],
+        f_hat=out[14:21],
         x=x,
     )
+
+
+def _solution(**fields) -> ContactForceSolution:
+    """A ContactForceSolution without the frozen dataclass's per-field ``object.__setattr__``
+    (~3 us of the 500 Hz loop); every field must be given."""
+    sol = object.__new__(ContactForceSolution)
+    sol.__dict__.update(fields)
+    return sol
 
 
 def _witness(intervals: tuple[tuple[str, tuple[float, float]], ...]) -> tuple[str, ...]:
