@@ -22,19 +22,19 @@ PLANNING = ("plan_grasp", "squeeze_window", "plan_pivot", "ArmController.__init_
 COMPONENTS = (  # (component, frame prefixes), checked in order
     ("sensing", ("Sensors.read",)),
     ("robot model update", ("RobotModel.update", "JointHold.joint_torques")),
-    ("arm target p_a(t) (runner)", ("_arm_target",)),
+    ("arm target p_a(t) (runner)", ("_arm_target", "_PalmPath.target")),
     ("arm controller", ("ArmController.joint_torques", "_JointTracker.torques")),
     ("finger controller", ("PinchController.joint_torques",)),
     ("contact-force solve", ("solve_contact_forces", "_at_squeeze")),
     ("desired path", ("PivotPath.sample",)),
-    ("truth forces", ("ContactTruth.forces",)),
+    ("logging: truth forces", ("ContactTruth.forces",)),
     ("actuation", ("ActuatorMap.ctrl",)),
-    ("logged angles (scipy Rotation)", ("_pivot_angle", "Rotation.")),
-    ("logging writes", ("EpisodeLog.commit",)),
+    ("logging: angles (scipy Rotation)", ("_pivot_angle", "_log_angles", "Rotation.")),
+    ("logging: runner lines", ("EpisodeLog.commit",)),
 )
 
 
-def classify(stack: list[str], step_line: str) -> str | None:
+def classify(stack: list[str], step_line: str, log_lines: tuple[int, int]) -> str | None:
     inside = [i for i, f in enumerate(stack) if f.startswith("run_pivot ")]
     if not inside:
         return None
@@ -46,24 +46,35 @@ def classify(stack: list[str], step_line: str) -> str | None:
             return name
     if len(frames) == 1 and frames[0].endswith(f":{step_line})"):
         return "mj_step (physics)"
-    return "runner's own lines (logging, phases, checks)"
+    if log_lines[0] <= _line(frames[0]) <= log_lines[1]:
+        return "logging: runner lines"
+    return "runner's own lines (phases, targets, checks)"
 
 
-def _step_line() -> str:
+def _line(frame: str) -> int:
+    return int(frame.rsplit(":", 1)[1].rstrip(")"))
+
+
+def _runner_lines() -> tuple[str, tuple[int, int]]:
+    """The `mj_step` line of `run_pivot` and its logging block (truth forces .. commit)."""
     import inspect  # noqa: PLC0415
 
     from knifegrip.sim import pivot_episode  # noqa: PLC0415
 
     lines, start = inspect.getsourcelines(pivot_episode.run_pivot)
-    return str(start + next(i for i, text in enumerate(lines) if "mujoco.mj_step(model, data)" in text))
+
+    def at(text: str) -> int:
+        return start + next(i for i, line in enumerate(lines) if text in line)
+
+    return str(at("mujoco.mj_step(model, data)")), (at("forces = truth.forces(data)"), at("log.commit(tick)"))
 
 
 def report(path: str) -> None:
     counts: collections.Counter[str] = collections.Counter()
-    step = _step_line()
+    step, log_lines = _runner_lines()
     for line in open(path):
         stack, n = line.rsplit(" ", 1)
-        name = classify(stack.split(";"), step)
+        name = classify(stack.split(";"), step, log_lines)
         if name:
             counts[name] += int(n)
     loop = sum(v for k, v in counts.items() if k != "planning / set-up")

@@ -18,7 +18,11 @@ In one process, after a warm-up, each repeat runs, interleaved:
 * the desired-force solve (``solve_contact_forces`` at a pivot instant) and the placement solve
   (``PlacementSolver.solve`` of the grasp posture) on their own;
 * **logging**: writing every field of every row of the recorded time series into a fresh
-  ``EpisodeLog`` by item assignment, as the runner does each tick.
+  ``EpisodeLog`` by item assignment, as the runner does each tick, plus the judge's contact
+  forces (``ContactTruth.forces``, timed on the episode's states in a second replay);
+  ``log_fraction`` is their sum over ``episode_us_per_step``. The runner's few lines that derive
+  logged values (point, centre of mass, contact flags) are not in it: see the component profile
+  (benchmarks/profile_components.py).
 
 Per-step numbers exclude planning and set-up (``wire``, first reading): ``episode_us_per_step``
 is (episode wall - planning - set-up) / steps, and ``realtime_factor`` is the control loop's
@@ -53,7 +57,8 @@ HIGHER_IS_BETTER = {"realtime_factor", "realtime_factor_with_planning"}
 COMPARED = (
     "episode_us_per_step", "physics_us_per_step", "ratio", "realtime_factor", "realtime_factor_with_planning",
     "controller_us_p50", "controller_us_p95", "controller_us_p99", "planning_s", "setup_s", "episode_wall_s",
-    "force_solve_us", "placement_solve_ms", "log_write_us_per_tick", "log_fraction", "peak_rss_mb",
+    "force_solve_us", "placement_solve_ms", "log_write_us_per_tick", "truth_forces_us_per_tick", "log_fraction",
+    "peak_rss_mb",
     "physics_in_episode_us_per_step",
 )
 
@@ -176,6 +181,25 @@ def _replay(scene, rec: _StepRecorder) -> tuple[float, bool]:
     return wall, bool(np.array_equal(final, rec.final))
 
 
+def _truth_cost(scene, rec: _StepRecorder) -> float:
+    """Seconds per tick of the judge's contact forces (`ContactTruth.forces`) on the episode's
+    states, from a second replay (only the truth calls are timed)."""
+    from knifegrip.sim.truth import ContactTruth  # noqa: PLC0415
+
+    model = scene.model
+    data = scene.make_data()
+    mujoco.mj_setState(model, data, rec.initial, STATE)
+    truth = ContactTruth(model, scene.knife_body_id)
+    spent = 0.0
+    for k in range(rec.n):
+        data.ctrl[:] = rec.ctrl[k]
+        t0 = time.perf_counter()
+        truth.forces(data)
+        spent += time.perf_counter() - t0
+        mujoco.mj_step(model, data)
+    return spent / rec.n
+
+
 def _force_solve_case(scene, run) -> Callable[[], object]:
     """`solve_contact_forces` as the pivot calls it, half-way along the path."""
     from knifegrip.geometry import mass_properties  # noqa: PLC0415
@@ -263,6 +287,7 @@ def measure(knife: str = "chef", repeats: int = 5, progress: Callable[[str], Non
         loop_s = wall - inst.planning_s - inst.setup_s
         episode_us, physics_us = 1e6 * loop_s / n, 1e6 * replay_s / n
         log_us = 1e6 * _log_writes(run) / n
+        truth_us = 1e6 * _truth_cost(scene, inst.recorder)
         for key, value in (
             ("episode_us_per_step", episode_us), ("physics_us_per_step", physics_us),
             ("ratio", episode_us / physics_us), ("realtime_factor", sim_s / loop_s),
@@ -273,7 +298,8 @@ def measure(knife: str = "chef", repeats: int = 5, progress: Callable[[str], Non
             ("controller_us_p99", float(np.percentile(inst.controller_us, 99))),
             ("force_solve_us", 1e6 * _timed(force, FORCE_SOLVES)),
             ("placement_solve_ms", 1e3 * _timed(placement, 1)),
-            ("log_write_us_per_tick", log_us), ("log_fraction", log_us / episode_us),
+            ("log_write_us_per_tick", log_us), ("truth_forces_us_per_tick", truth_us),
+            ("log_fraction", (log_us + truth_us) / episode_us),
             ("physics_in_episode_us_per_step", inst.step_us),
         ):
             rows[key].append(value)
