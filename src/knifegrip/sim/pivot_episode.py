@@ -406,7 +406,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
         log.f2[tick] = forces[2]
         log.tau_arm[tick] = ctrl[wiring.actuators.motor_ids[:6]]
         log.ctrl_hand[tick] = ctrl[wiring.actuators.motor_ids[6:]]
-        log.saturated[tick] = bool(sat.any())
+        log.saturated[tick] = np.count_nonzero(sat) > 0  # = sat.any(), without its Python layer
         log.thumb_contact[tick] = forces[1] @ forces[1] > 0  # |f| > 0 (norm is sqrt of this dot)
         log.index_contact[tick] = forces[2] @ forces[2] > 0
         log.board_contact[tick] = forces[0, 2] > 0
@@ -426,7 +426,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             if tip[2] - p0[2] > 0.03:
                 failure = f"the knife's point lifted {1000 * (tip[2] - p0[2]):.0f} mm off the board at t = {t:.2f} s"
                 break
-            if not (log.thumb_contact[max(0, tick - 50):tick].any() or log.index_contact[max(0, tick - 50):tick].any()):
+            recent = slice(max(0, tick - 50), tick)
+            if not (np.count_nonzero(log.thumb_contact[recent]) or np.count_nonzero(log.index_contact[recent])):
                 failure = f"the knife left the fingers at t = {t:.2f} s"
                 break
     if phases:
