@@ -151,7 +151,7 @@ class PinchController:
         dt = 0.0 if self._last_time is None else reading.time - self._last_time
         self._last_time = reading.time
         lay = self._robot.layout
-        tau = self._robot.bias()[lay.hand_dof].copy()
+        tau = self._robot.bias()[lay.index.hand_dof].copy()
         tau += self._hold_kp * (self.hold_ref - reading.hand_q) - self._hold_kd * reading.hand_qd
 
         p_th, v_th, j_th = self._point(self.thumb)

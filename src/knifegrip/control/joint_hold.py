@@ -36,7 +36,7 @@ class JointHold:
         bias = self._robot.bias()
         lay = self._robot.layout
         kp, kd = self._arm_gains
-        arm = bias[lay.arm_dof] + kp * (self.arm_ref - reading.arm_q) - kd * reading.arm_qd
+        arm = bias[lay.index.arm_dof] + kp * (self.arm_ref - reading.arm_q) - kd * reading.arm_qd
         kp, kd = self._hand_gains
-        hand = bias[lay.hand_dof] + kp * (self.hand_ref - reading.hand_q) - kd * reading.hand_qd
+        hand = bias[lay.index.hand_dof] + kp * (self.hand_ref - reading.hand_q) - kd * reading.hand_qd
         return arm, hand

@@ -143,9 +143,9 @@ class _JointTracker:
         mass = robot.mass_matrix()[self._arm_block]
         bias = robot.bias()
         acc = qdd_d + self.kp * (q_d - reading.arm_q) + self.kd * (qd_d - reading.arm_qd)
-        arm = mass @ acc + bias[lay.arm_dof]
+        arm = mass @ acc + bias[lay.index.arm_dof]
         h_d = self.h0 + s * (self.h1 - self.h0)
-        hand_tau = bias[lay.hand_dof] + self.hkp * (h_d - reading.hand_q) - self.hkd * reading.hand_qd if hand else None
+        hand_tau = bias[lay.index.hand_dof] + self.hkp * (h_d - reading.hand_q) - self.hkd * reading.hand_qd if hand else None
         return arm, hand_tau
 
 
