@@ -104,11 +104,13 @@ def cap_point(finger: str, theta: float, phi: float) -> tuple[np.ndarray, np.nda
     return center + FINGERTIPS[finger].radius * normal, normal
 
 
-def _cap_derivatives(finger: str, theta: float, phi: float) -> tuple[np.ndarray, np.ndarray]:
-    axis, pad, side, _ = _cap_axes(finger)
-    dn_dtheta = -np.sin(theta) * axis + np.cos(theta) * (np.cos(phi) * pad + np.sin(phi) * side)
-    dn_dphi = np.sin(theta) * (-np.sin(phi) * pad + np.cos(phi) * side)
-    return dn_dtheta, dn_dphi
+def _cap_frame(finger: str, theta: float, phi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`cap_point` and the derivatives of its normal by θ and φ, each sine and cosine taken once."""
+    axis, pad, side, center = _cap_axes(finger)
+    ct, st, cp, sp = np.cos(theta), np.sin(theta), np.cos(phi), np.sin(phi)
+    ring = cp * pad + sp * side
+    normal = ct * axis + st * ring
+    return center + FINGERTIPS[finger].radius * normal, normal, -st * axis + ct * ring, st * (-sp * pad + cp * side)
 
 
 class PlacementSolver:
@@ -134,6 +136,7 @@ class PlacementSolver:
         self._bodies = {f: self.model.body(FINGERTIPS[f].body).id for f in ("th", "ff")}
         self._palm = self.model.body("rh_palm").id
         self._jac = np.zeros((6, self.model.nv))
+        self._posture_jac = _W_POSTURE * np.eye(10)
 
     def _set(self, x: np.ndarray) -> None:
         self.data.qpos[self._qadr] = x[:16]
@@ -196,27 +199,27 @@ class PlacementSolver:
         self._set(x)
         res = np.zeros(12 + 6 + 10)
         jac = np.zeros((len(res), 20))
+        xmat, xpos = self.data.xmat, self.data.xpos
         for k, (finger, (p, n)) in enumerate(zip(("th", "ff"), targets)):
             body = self._bodies[finger]
-            rot = self.data.xmat[body].reshape(3, 3)
-            theta, phi = x[16 + 2 * k], x[17 + 2 * k]
-            local, normal_b = cap_point(finger, theta, phi)
-            point = self.data.xpos[body] + rot @ local
+            rot = xmat[body].reshape(3, 3)
+            local, normal_b, dth, dph = _cap_frame(finger, x[16 + 2 * k], x[17 + 2 * k])
+            point = xpos[body] + rot @ local
             normal = rot @ normal_b
             mujoco.mj_jac(self.model, self.data, self._jac[:3], self._jac[3:], point, body)
             cols = self._columns(self._jac)
             radius = FINGERTIPS[finger].radius
-            dth, dph = _cap_derivatives(finger, theta, phi)
+            turned_dth, turned_dph = rot @ dth, rot @ dph
             rows = slice(6 * k, 6 * k + 3)
             res[rows] = _W_POS * (point - p)
             jac[rows, :16] = _W_POS * cols[:3]
-            jac[rows, 16 + 2 * k] = _W_POS * radius * (rot @ dth)
-            jac[rows, 17 + 2 * k] = _W_POS * radius * (rot @ dph)
+            jac[rows, 16 + 2 * k] = _W_POS * radius * turned_dth
+            jac[rows, 17 + 2 * k] = _W_POS * radius * turned_dph
             rows = slice(6 * k + 3, 6 * k + 6)
             res[rows] = _W_NRM * (normal - n)
             jac[rows, :16] = -_W_NRM * _skew(normal) @ cols[3:]
-            jac[rows, 16 + 2 * k] = _W_NRM * (rot @ dth)
-            jac[rows, 17 + 2 * k] = _W_NRM * (rot @ dph)
+            jac[rows, 16 + 2 * k] = _W_NRM * turned_dth
+            jac[rows, 17 + 2 * k] = _W_NRM * turned_dph
         rot = self.data.xmat[self._palm].reshape(3, 3)
         mujoco.mj_jacBody(self.model, self.data, self._jac[:3], self._jac[3:], self._palm)
         ang = self._columns(self._jac)[3:]
@@ -225,7 +228,7 @@ class PlacementSolver:
             res[rows] = _W_ORI * (rot[:, col] - palm_rotation[:, col])
             jac[rows, :16] = -_W_ORI * _skew(rot[:, col]) @ ang
         res[18:] = _W_POSTURE * (x[6:16] - posture)
-        jac[18:, 6:16] = _W_POSTURE * np.eye(10)
+        jac[18:, 6:16] = self._posture_jac
         return res, jac
 
     def _placement(self, x, targets, palm_rotation) -> Placement:
