@@ -99,9 +99,8 @@ def _cap_axes(finger: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
 
 def cap_point(finger: str, theta: float, phi: float) -> tuple[np.ndarray, np.ndarray]:
     """Point and outward normal of a fingertip's tip cap at spherical angles (θ, φ), body frame."""
-    axis, pad, side, center = _cap_axes(finger)
-    normal = np.cos(theta) * axis + np.sin(theta) * (np.cos(phi) * pad + np.sin(phi) * side)
-    return center + FINGERTIPS[finger].radius * normal, normal
+    point, normal, _, _ = _cap_frame(finger, theta, phi)
+    return point, normal
 
 
 def _cap_frame(finger: str, theta: float, phi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
