@@ -553,8 +553,9 @@ def solve_contact_forces(
     for v in vectors:
         inp += v.tolist()
     inp += q.reshape(9).tolist()
-    inp += (float(relative_spin), params.mass, params.eta, params.gravity, params.kappa * params.mu, params.f0_min,
-            1.0 if params.torsion_model == "paper" else 0.0)
+    # float(): a numpy scalar (a mass from numpy, say) would make every operation below ~10x slower
+    inp += (float(relative_spin), float(params.mass), float(params.eta), float(params.gravity),
+            float(params.kappa * params.mu), float(params.f0_min), 1.0 if params.torsion_model == "paper" else 0.0)
     _check_inputs(inp)
     buf = [0.0] * _N_OUT
     if not _solve(inp, buf):
