@@ -31,10 +31,9 @@ class ContactTruth:
 
     def forces(self, data: mujoco.MjData) -> np.ndarray:
         """(4, 3) world force on the knife from each group [N]; `hand_geoms` lists the other links touching."""
-        out = np.zeros((4, 3))
         self.hand_geoms = set()
         if not data.ncon:
-            return out
+            return np.zeros((4, 3))
         contacts = data.contact
         group_of, knife = self._group_of, self._knife_geom
         frames = None
@@ -58,8 +57,7 @@ class ContactTruth:
             acc[2] += sign * fz
             if group == 3:
                 self.hand_geoms.add(other)
-        out[:] = sums
-        return out
+        return np.array(sums)
 
 
 __all__ = ["ContactTruth"]
