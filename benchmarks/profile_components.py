@@ -1,6 +1,6 @@
 """Cost of one episode's control loop by component, from a py-spy sampling profile.
 
-    py-spy record -r 2000 -f raw -o /tmp/spy.txt -- python benchmarks/profile_components.py --run 3
+    py-spy record --nonblocking -r 1000 -f raw -o /tmp/spy.txt -- python benchmarks/profile_components.py --run 3
     python benchmarks/profile_components.py /tmp/spy.txt
 
 Every sample inside `run_pivot` is attributed to the first component found on its stack
