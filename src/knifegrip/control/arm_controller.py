@@ -215,6 +215,7 @@ class ArmController:
         if self._frame < 0:
             raise ParameterError(f"the model has no {config.frame_kind} named '{config.frame}'.")
         is_body = config.frame_kind == "body"
+        self._is_body = is_body
         self._frame_body = self._frame if is_body else int(m.site_bodyid[self._frame])
         self._arm = np.asarray(layout.arm_dof, dtype=int)
         if len(self._arm) != 6:
@@ -285,8 +286,11 @@ class ArmController:
         # without ~1 us of call overhead per 6-vector); products stay numpy calls on arrays of
         # the same layout, so the torques are bit for bit those of the plain numpy form.
         m, d = self._model, self._data
-        self._load(reading)
-        pos, rot = self._frame_pose()
+        load_sensed_state(m, d, self._layout, reading)
+        if self._is_body:
+            pos, rot = d.xpos[self._frame], d.xmat[self._frame].reshape(3, 3)
+        else:
+            pos, rot = d.site_xpos[self._frame], d.site_xmat[self._frame].reshape(3, 3)
 
         # pose error: position and rotation vector of R_d R^T (world axes)
         mujoco.mju_mat2Quat(self._quat, rot.reshape(-1))
@@ -311,8 +315,10 @@ class ArmController:
         e_l = e.tolist()
         integral = self._integral
         if self._last_time is not None:
-            dt, limit = reading.time - self._last_time, self._limit
-            integral[:] = [min(max(i + dt * x, -limit), limit) for i, x in zip(integral.tolist(), e_l)]
+            dt, hi = reading.time - self._last_time, self._limit
+            lo = -hi
+            sums = [i + dt * x for i, x in zip(integral.tolist(), e_l)]
+            integral[:] = [lo if v < lo else hi if v > hi else v for v in sums]  # np.clip, NaN kept
         self._last_time = reading.time
 
         a_d = (*target.linear_acceleration.tolist(), *target.angular_acceleration.tolist())
