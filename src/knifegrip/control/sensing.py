@@ -144,21 +144,22 @@ class Sensors:
         # Encoders and vision sample the state at data.time, i.e. after the last step
         # (qpos, qvel); the F/T sensor and the tactile contacts were evaluated inside that
         # step, at its start: they lag by one physics step (2 ms), like a real sensor bus.
-        qpos, qvel, sensor = data.qpos, data.qvel, data.sensordata
+        # One copy of each state vector; the reading's fields are views of these private copies.
+        qpos, qvel, sensor = data.qpos.copy(), data.qvel.copy(), data.sensordata
         mujoco.mju_quat2Mat(self._rot9, qpos[self._knife_quat])
         knife_rot = self._rot9.reshape(3, 3).copy()
         force, point, normal = self._tactile(data)
         return Reading(
             time=float(data.time),
-            arm_q=qpos[self._arm_q].copy(),
-            arm_qd=qvel[self._arm_v].copy(),
-            hand_q=qpos[self._hand_q].copy(),
-            hand_qd=qvel[self._hand_v].copy(),
+            arm_q=qpos[self._arm_q],
+            arm_qd=qvel[self._arm_v],
+            hand_q=qpos[self._hand_q],
+            hand_qd=qvel[self._hand_v],
             ft_force=sensor[self._force].copy(),
             ft_torque=sensor[self._torque].copy(),
-            knife_pos=qpos[self._knife_pos].copy(),
+            knife_pos=qpos[self._knife_pos],
             knife_rot=knife_rot,
-            knife_lin_vel=qvel[self._knife_lin].copy(),
+            knife_lin_vel=qvel[self._knife_lin],
             knife_ang_vel=knife_rot @ qvel[self._knife_ang],
             tactile_force=force,
             tactile_point=point,
