@@ -19,3 +19,9 @@ ARM_CONAFFINITY = 0
 WORLD_CONTYPE = 1
 """Table, cutting board and knife: touched by the hand, the arm and each other."""
 WORLD_CONAFFINITY = HAND_CONTYPE | ARM_CONTYPE
+
+SURFACE_CONTYPE = 4
+"""The cutting board's top face as a plane, touched by the knife alone."""
+SURFACE_CONAFFINITY = 0
+
+KNIFE_CONAFFINITY = WORLD_CONAFFINITY | SURFACE_CONTYPE

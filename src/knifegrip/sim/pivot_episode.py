@@ -50,6 +50,7 @@ TOUCH_FORCE = 0.05
 STOP_SETTLE = 0.1
 """Time the frozen pivot target is held before the hold phase starts [s]."""
 
+
 PHASES = ("settle", "approach", "descend", "close", "preload", "pivot", "hold")
 
 TickObserver = Callable[[mujoco.MjData, str, EpisodeLog, int], None]
@@ -89,6 +90,11 @@ class PivotSettings:
     arm: ArmControllerConfig = field(default_factory=ArmControllerConfig)
     kappa: float = 0.8
     """Friction margin of the desired forces (μ_eff = κ μ)."""
+    steer_kp: float = 0.0
+    """Proportional gain of the fingertips' steering of the held points [m/m] (0: pure integral,
+    since a finger moved by the error moves the knife by about as much, a gain near 1 rings)."""
+    steer_ki: float = 3.0
+    """Integral gain of the fingertips' steering of the held points [1/s]."""
 
 
 @dataclass
@@ -220,6 +226,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     n1_k = n2_k = None
     k_phase = 0
     phase_start = 0.0
+    held_k = np.zeros((2, 3))  # the knife's material points under thumb and index (knife frame)
+    err_sum = np.zeros((2, 3))
 
     def begin(name: str, t: float) -> None:
         nonlocal k_phase, phase_start
@@ -317,6 +325,9 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                                       psi=psi, t01=timing.t01, t12=timing.t12)
                     R1 = path.sample(path.t1).R.copy()
                     x_w = path.world_frame.rotation[:, 0].copy()
+                else:
+                    c1, c2 = plan.pinch.p1, plan.pinch.p2
+                held_k[:] = (c1, c2)
                 arm_ctrl = ArmController(model, sensors.layout, settings.arm)
                 pre_pivot_ref = (reading.knife_pos.copy(), reading.knife_rot.copy())
                 begin("pivot", t)
@@ -336,6 +347,20 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             target = _arm_target(path, sample, tau_path, palm0_pos, palm0_rot)
             arm_tau = arm_ctrl.joint_torques(reading, target)
             n1, n2 = sample.R @ n1_k, sample.R @ n2_k
+            # Steer the knife's pose through the tangential creep: under MuJoCo's coupled
+            # torsion-sliding law each contact creeps like a viscous joint under its share of
+            # the weight, the one carrying more faster (the share is set by statics), which
+            # rolls the knife and sweeps its point across the board. Each fingertip is moved,
+            # in its contact's tangent plane only (along the normal the thumb is force
+            # controlled and the index sets where the knife sits on ℓ), against the error of
+            # the knife's material point it holds (vision), PI: the finger carries the creep
+            # while the knife stays on its path.
+            held = reading.knife_pos + held_k @ reading.knife_rot.T
+            desired = np.array([sample.p1, sample.p2])
+            err = held - desired
+            err -= np.outer(err @ n1, n1)
+            err_sum += err * dt
+            aim1, aim2 = desired - settings.steer_kp * err - settings.steer_ki * err_sum
             spin = float(sample.omega @ x_w) if tau_path > path.t1 else 0.0
             sol = solve_contact_forces(params, r0=sample.p0 - sample.c, r1=sample.p1 - sample.c, r2=sample.p2 - sample.c,
                                        n1=n1, n2=n2, Q=sample.R @ mp.inertia @ sample.R.T, omega=sample.omega,
@@ -343,7 +368,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             f1_d, f2_d, f0_d = _at_squeeze(sol, n1, squeeze)
             v1 = np.cross(sample.omega, sample.p1 - sample.p0)
             v2 = np.cross(sample.omega, sample.p2 - sample.p0)
-            cmd = FingerCommand(sample.p1, sample.p2, n1, squeeze, f1_d, f2_d, v1, v2)
+            cmd = FingerCommand(aim1, aim2, n1, squeeze, f1_d, f2_d, v1, v2)
             hand_tau = pinch_ctrl.joint_torques(reading, cmd, robot_updated=True)
             log.f0_des[tick] = f0_d
             log.f1_des[tick] = f1_d

@@ -36,6 +36,7 @@ FT_SENSOR_THICKNESS = 0.0157
 
 KNIFE_BODY = "knife"
 BOARD_GEOM = "board"
+BOARD_SURFACE_GEOM = "board_surface"
 FT_SITE = "ft_site"
 HAND_MOUNT_SITE = "hand_mount"
 FORCE_SENSOR = "ft_force"
@@ -121,16 +122,32 @@ def _add_table_and_board(spec: mujoco.MjSpec, config: SceneConfig) -> None:
         conaffinity=collision.WORLD_CONAFFINITY,
     )
     b = config.board
-    board = world.add_geom(
+    # The board is a static body of its own so that its box can be excluded from the knife's
+    # collisions: box-mesh contacts take their normal from the mesh's facet, which on a
+    # tessellated handle leans 1-2 deg off vertical and, on a frictionless board, pushes the
+    # knife sideways at g sin(1.5 deg). The knife touches the board's top face as a plane
+    # instead (plane-convex contacts use the plane's normal); the plane touches nothing else,
+    # and the box still stops the hand and the arm.
+    board_body = world.add_body(name=BOARD_GEOM, pos=[b.center_xy[0], b.center_xy[1], TABLE_TOP_Z + b.size[2] / 2])
+    board = board_body.add_geom(
         name=BOARD_GEOM,
         type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=[b.center_xy[0], b.center_xy[1], TABLE_TOP_Z + b.size[2] / 2],
         size=[b.size[0] / 2, b.size[1] / 2, b.size[2] / 2],
         rgba=[0.80, 0.62, 0.40, 1.0],
         contype=collision.WORLD_CONTYPE,
         conaffinity=collision.WORLD_CONAFFINITY,
     )
     configure_board_geom(board, config.contact)
+    surface = world.add_geom(
+        name=BOARD_SURFACE_GEOM,
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        pos=[b.center_xy[0], b.center_xy[1], b.top_z],
+        size=[b.size[0] / 2, b.size[1] / 2, 0.05],
+        rgba=[0.0, 0.0, 0.0, 0.0],  # drawn by the box
+        contype=collision.SURFACE_CONTYPE,
+        conaffinity=collision.SURFACE_CONAFFINITY,
+    )
+    configure_board_geom(surface, config.contact)
 
 
 def _add_knife(spec: mujoco.MjSpec, config: SceneConfig) -> KnifePlacement:
@@ -166,7 +183,7 @@ def _add_knife(spec: mujoco.MjSpec, config: SceneConfig) -> KnifePlacement:
                 rgba=rgba,
             )
         geom.contype = collision.WORLD_CONTYPE
-        geom.conaffinity = collision.WORLD_CONAFFINITY
+        geom.conaffinity = collision.KNIFE_CONAFFINITY
         configure_knife_geom(geom, config.contact)
     body.add_site(name="knife_point", pos=point_p0(config.knife).tolist(), size=[0.002, 0, 0])
     return placement
@@ -250,6 +267,7 @@ def build_scene_spec(config: SceneConfig) -> mujoco.MjSpec:
     mount = _add_ft_sensor(spec, arm.flange)
     add_shadow_hand(spec, mount)
     _add_knife(spec, config)
+    spec.add_exclude(bodyname1=BOARD_GEOM, bodyname2=KNIFE_BODY)  # the knife meets the board's plane
     _add_cameras_and_light(spec, config)
     return spec
 

@@ -19,7 +19,7 @@ class ContactTruth:
         self._model = model
         self._knife = knife_body
         self._group = np.full(model.ngeom, -1, dtype=int)
-        self._group[model.geom("board").id] = 0
+        self._group[model.geom("board_surface").id] = 0
         for g in range(model.ngeom):
             name = model.geom(g).name
             if name.startswith("rh_C_"):
