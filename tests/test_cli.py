@@ -80,3 +80,51 @@ def test_scene_export_reloads_as_mjcf(tmp_path, capsys) -> None:
     model = mujoco.MjModel.from_xml_path(str(path))
     assert model.nu == 26
     assert model.body("knife").id > 0
+
+
+def test_print_config_loads_back_as_the_resolved_scenario(capsys, tmp_path) -> None:
+    from knifegrip.scenario import Scenario, load_scenario, override
+
+    config = tmp_path / "base.toml"
+    config.write_text("mu = 0.8\nseed = 3\n[timing]\nt12 = 3.5\n")
+    argv = ["run", "--config", str(config), "--print-config", "--eta", "0.02", "--knife-offset", "0.01", "-0.01",
+            "--tip-slip-limit", "0.008", "--set", "timing.t12=4.0", "--set", "outputs.camera=top"]
+    assert main(argv) == 0
+    printed = tmp_path / "printed.toml"
+    printed.write_text(capsys.readouterr().out)
+    expected = override(Scenario(), {"mu": 0.8, "seed": 3, "eta": 0.02, "knife_offset_m": (0.01, -0.01),
+                                     "limits.tip_slip_m": 0.008, "timing.t12": 4.0, "outputs.camera": "top"})
+    assert load_scenario(printed) == expected
+
+
+@pytest.mark.parametrize(
+    ("text", "argv", "word"),
+    [
+        ("[timing]\nt13 = 1.0\n", [], "timing.t13"),
+        ("mu = 'high'\n", [], "mu"),
+        ("[limits]\ntip_slip_m = -0.1\n", [], "limits.tip_slip_m"),
+        ("", ["--squeeze", "-1"], "squeeze_N"),
+        ("", ["--set", "arm.kp=[1.0, 2.0]"], "arm.kp"),
+        ("", ["--set", "timing"], "KEY=VALUE"),
+    ],
+)
+def test_bad_scenario_is_one_sentence_naming_the_key_and_exit_2(capsys, tmp_path, text, argv, word) -> None:
+    config = tmp_path / "bad.toml"
+    config.write_text(text)
+    err = _bad_input(capsys, ["run", "--config", str(config), "--out", str(tmp_path / "out"), *argv])
+    assert word in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_settle_run_writes_its_scenario_and_reruns_from_it(capsys, tmp_path) -> None:
+    out = tmp_path / "a"
+    assert main(["run", "--phases", "settle", "--knife", "paring", "--mu", "0.7", "--quiet", "--out", str(out)]) == 0
+    assert capsys.readouterr().out == ""
+    report = json.loads((out / "report.json").read_text())
+    assert report["scenario"]["knife"] == "paring" and report["scenario"]["mu"] == 0.7
+    assert {"knifegrip", "mujoco", "platform"} <= set(report["versions"])
+    assert {"report.json", "scenario.toml", "scene.xml"} <= {p.name for p in out.iterdir()}
+    assert main(["run", "--config", str(out / "scenario.toml"), "--json", "--out", str(tmp_path / "b")]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again == json.loads((tmp_path / "b" / "report.json").read_text())
+    assert {k: v for k, v in again.items() if k != "timing"} == {k: v for k, v in report.items() if k != "timing"}

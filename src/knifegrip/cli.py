@@ -55,17 +55,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--camera", default="overview", help="camera for --render (overview, side, top, front)")
     p.add_argument("--view", action="store_true", help="open the interactive viewer")
 
-    p = sub.add_parser("run", help="run an episode and write its outputs")
-    p.add_argument("--knife", default="chef", help="built-in knife name or a knife file (.toml)")
+    p = sub.add_parser("run", help="run an episode and write its outputs",
+                       description="Run the episode of a scenario: the defaults, or --config FILE, "
+                                   "with each flag below overriding its one field.")
+    p.add_argument("--config", metavar="FILE", help="scenario file (.toml) or a report.json to rerun")
+    p.add_argument("--print-config", action="store_true",
+                   help="print the resolved scenario as TOML (defaults included) and exit")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override any scenario field by its dotted key, e.g. --set timing.t12=4.0 (repeatable)")
+    p.add_argument("--knife", default=None, help="built-in knife name or a knife file (.toml) (default chef)")
     _add_contact_flags(p)
-    p.add_argument("--seed", type=int, default=0, help="recorded in the report (the episode is deterministic)")
-    p.add_argument("--phases", choices=("pivot", "settle"), default="pivot",
+    p.add_argument("--seed", type=int, default=None, help="recorded in the report (the episode is deterministic)")
+    p.add_argument("--phases", choices=("pivot", "settle"), default=None,
                    help="pivot: approach, pinch and pivot (phase 1, default); settle: only let the knife settle")
     p.add_argument("--squeeze", type=float, default=None, help="per-finger squeeze [N] (default: inside the squeeze window)")
-    p.add_argument("--knife-yaw", type=float, default=0.0, help="heading of the knife on the board [deg]")
-    p.add_argument("--knife-offset", type=float, nargs=2, default=(0.0, 0.0), metavar=("DX", "DY"),
-                   help="offset of the knife's middle from the board centre [m]")
-    p.add_argument("--tip-slip-limit", type=float, default=0.005, help="largest allowed point slip [m] (default 0.005)")
+    p.add_argument("--knife-yaw", type=float, default=None, help="heading of the knife on the board [deg] (default 0)")
+    p.add_argument("--knife-offset", type=float, nargs=2, default=None, metavar=("DX", "DY"),
+                   help="offset of the knife's middle from the board centre [m] (default 0 0)")
+    p.add_argument("--tip-slip-limit", type=float, default=None, help="largest allowed point slip [m] (default 0.005)")
     p.add_argument("--json", action="store_true", help="print only the report, as JSON")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.add_argument("--out", default="runs/default", help="output directory")

@@ -4,24 +4,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import sys
-import time
+import tomllib
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
-from knifegrip import __version__
 from knifegrip.errors import InputError
-from knifegrip.geometry import (
-    KnifeSpec,
-    BUILTIN_KNIVES,
-    choose_pinch_pair,
-    handle_end,
-    mass_properties,
-    resolve_knife,
-)
+from knifegrip.geometry import BUILTIN_KNIVES, resolve_knife
+from knifegrip.report.knife_summary import knife_summary
+from knifegrip.scenario import Scenario, load_scenario, override, scenario_to_toml
 from knifegrip.sim.contact import ContactSettings
 
 
@@ -33,24 +25,6 @@ def dispatch(args: argparse.Namespace) -> int:
 def _contact(args: argparse.Namespace) -> ContactSettings:
     given = {k: getattr(args, k) for k in ("mu", "mu_board", "eta") if getattr(args, k) is not None}
     return ContactSettings(**given)
-
-
-def knife_summary(spec: KnifeSpec) -> dict:
-    """Mass properties and the chosen antipodal pinch of one knife, as plain JSON data."""
-    props = mass_properties(spec)
-    pair = choose_pinch_pair(spec)
-    moments, _ = props.principal()
-    return {
-        "name": spec.name,
-        "mass_kg": props.mass,
-        "com_m": props.com.tolist(),
-        "inertia_kgm2": props.inertia.tolist(),
-        "principal_inertia_kgm2": moments.tolist(),
-        "antipodal_m": [[*pair.p1.tolist(), 0.0], [*pair.p2.tolist(), 0.0]],
-        "handle_end_m": handle_end(spec).tolist(),
-        "blade": spec.blade.model_dump(),
-        "handle": spec.handle.model_dump(),
-    }
 
 
 def knives(args: argparse.Namespace) -> int:
@@ -131,42 +105,55 @@ def _view(model: mujoco.MjModel, data: mujoco.MjData) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """An episode: phase 1 (approach, pinch, pivot) by default, or only the settling check."""
-    from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: PLC0415
+    """An episode of the scenario given by --config and the flags (phase 1 by default)."""
+    from knifegrip.episode import run_scenario  # noqa: PLC0415
 
+    scenario = scenario_from_args(args)
+    if args.print_config:
+        print(scenario_to_toml(scenario), end="")
+        return 0
     out = Path(args.out)
-    knife = resolve_knife(args.knife)
-    contact = _contact(args)
-    if args.squeeze is not None and not (np.isfinite(args.squeeze) and args.squeeze > 0):
-        raise InputError(f"--squeeze must be a positive force in newtons (got {args.squeeze}).")
-    config = SceneConfig(knife=knife, contact=contact, knife_yaw_deg=args.knife_yaw,
-                         knife_offset_m=(args.knife_offset[0], args.knife_offset[1]))
-    out.mkdir(parents=True, exist_ok=True)
-    built = compile_scene(config)
-    params = {"mu": contact.mu, "mu_board": contact.mu_board, "eta": contact.eta, "seed": args.seed,
-              "knife_yaw_deg": args.knife_yaw, "knife_offset_m": list(args.knife_offset),
-              "squeeze_N": args.squeeze, "phases": args.phases}
-    if args.phases == "settle":
-        report = _settle_report(built, knife, params)
-    else:
-        report = _pivot_report(built, knife, params, args, out)
-    report["versions"] = {"knifegrip": __version__, "mujoco": mujoco.__version__,
-                          "python": platform.python_version(), "platform": platform.platform()}
-    (out / "report.json").write_text(json.dumps(report, indent=2, default=_json_default))
-    (out / "scene.xml").write_text(built.spec.to_xml())
+    report = run_scenario(scenario, out)
     if args.json:
-        print(json.dumps(report, indent=2, default=_json_default))
+        print(json.dumps(report, indent=2))
     elif not args.quiet:
         _print_summary(report, out)
     return 0 if report["success"] else 1
 
 
-def _json_default(value):
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+RUN_FLAGS = {"knife": "knife", "mu": "mu", "mu_board": "mu_board", "eta": "eta", "seed": "seed",
+             "phases": "phases", "squeeze": "squeeze_N", "knife_yaw": "knife_yaw_deg",
+             "knife_offset": "knife_offset_m", "tip_slip_limit": "limits.tip_slip_m"}
+"""`knifegrip run` flag (argparse dest) -> the scenario key it overrides."""
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """The scenario of --config (or the defaults) with every given flag and --set applied."""
+    base = load_scenario(args.config) if args.config else Scenario()
+    changes: dict[str, object] = {key: getattr(args, dest) for dest, key in RUN_FLAGS.items()
+                                  if getattr(args, dest) is not None}
+    if "knife" in changes:
+        changes["knife"] = _absolute_knife_file(str(changes["knife"]))
+    changes.update(_parse_set(item) for item in args.set)
+    return override(base, changes, source="command line") if changes else base
+
+
+def _absolute_knife_file(knife: str) -> str:
+    """A knife file's absolute path (the report then reruns from any directory); names unchanged."""
+    path = Path(knife)
+    return str(path.resolve()) if knife.lower().endswith(".toml") or path.is_file() else knife
+
+
+def _parse_set(item: str) -> tuple[str, object]:
+    """``KEY=VALUE`` with VALUE read as a TOML value (``4.0``, ``true``, ``[0.01, 0]``) or else a string."""
+    key, sep, text = item.partition("=")
+    if not sep or not key.strip():
+        raise InputError(f"--set {item!r}: expected KEY=VALUE, e.g. --set timing.t12=4.0.")
+    try:
+        value = tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = text
+    return key.strip(), value
 
 
 def _print_summary(report: dict, out: Path) -> None:
@@ -182,65 +169,3 @@ def _print_summary(report: dict, out: Path) -> None:
     t = report["timing"]
     print(f"  {t['sim_s']:.2f} s simulated in {t['wall_s']:.2f} s ({t['realtime_factor']:.2f}x real time)")
     print(f"wrote {out}/: " + ", ".join(report.get("outputs", ["report.json"])))
-
-
-def _pivot_report(built, knife: KnifeSpec, params: dict, args: argparse.Namespace, out: Path) -> dict:
-    from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics  # noqa: PLC0415
-    from knifegrip.report.plots import plot_timeseries  # noqa: PLC0415
-    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: PLC0415
-
-    result = run_pivot(built, PivotSettings(squeeze=args.squeeze))
-    metrics = pivot_metrics(result)
-    success, reason = judge(result, metrics, PivotLimits(tip_slip_m=args.tip_slip_limit))
-    phases = [{"name": p.name, "success": p.success, "t_start": p.t_start, "t_end": p.t_end, "reason": p.reason}
-              for p in result.phases]
-    meta = {"knife": knife.name, "p0": result.p0.tolist(), "params": params}
-    result.log.save(out / "timeseries.npz", meta=meta)
-    plots = [p.name for p in plot_timeseries(result.log.timeseries(meta=meta), out)]
-    window = result.extra.get("window")
-    return {
-        "success": success,
-        "reason": reason,
-        "phases": phases,
-        "metrics": metrics,
-        "knife": {**knife_summary(knife), "name": knife.name, "mass_kg": mass_properties(knife).mass},
-        "params": params,
-        "pinch": result.plan.summary() if result.plan else None,
-        "squeeze_window": None if window is None else {
-            "f_min_N": window.f_min, "f_max_N": window.f_max, "feasible": window.feasible, "reason": window.reason,
-            "lower_limit": window.lower_limit, "upper_limit": window.upper_limit,
-            "paper_model": {"f_min_N": window.paper_f_min, "f_max_N": window.paper_f_max, "feasible": window.paper_feasible}},
-        "timing": {"wall_s": result.wall_s, "sim_s": result.sim_s,
-                   "realtime_factor": result.sim_s / result.wall_s if result.wall_s > 0 else None},
-        "outputs": ["report.json", "timeseries.npz", "scene.xml", *plots],
-    }
-
-
-def _settle_report(built, knife: KnifeSpec, params: dict) -> dict:
-    from knifegrip.sim.settle import hold_and_settle  # noqa: PLC0415
-    from knifegrip.sim.wiring import wire  # noqa: PLC0415
-
-    start = time.perf_counter()
-    data = built.make_data()
-    settle = hold_and_settle(built, data, wire(built), duration=0.5)
-    wall = time.perf_counter() - start
-    below = float(built.model.body_subtreemass[built.model.body("ft_sensor").id])
-    weight = below * float(np.linalg.norm(built.model.opt.gravity))
-    ok = bool(settle.knife_motion_m < 1e-3 and settle.warnings == 0)
-    return {
-        "success": ok,
-        "reason": "knife settled under the held robot" if ok else "the knife did not settle",
-        "phases": [{"name": "settle", "success": ok, "t_start": 0.0, "t_end": settle.duration_s, "reason": ""}],
-        "metrics": {
-            "settle_knife_motion_m": settle.knife_motion_m,
-            "settle_knife_rotation_deg": settle.knife_rotation_deg,
-            "ft_static_force_N": settle.ft_force_world.tolist(),
-            "ft_static_relative_error": abs(settle.ft_force_world[2] - weight) / weight,
-            "point_on_board": built.placement.point_on_board,
-            "mujoco_warnings": settle.warnings,
-        },
-        "knife": knife_summary(knife),
-        "params": params,
-        "timing": {"wall_s": wall, "sim_s": float(data.time), "realtime_factor": float(data.time) / wall if wall > 0 else None},
-        "outputs": ["report.json", "scene.xml"],
-    }

@@ -1,0 +1,156 @@
+"""One episode from a `Scenario`: build the scene, run the phases, judge, and write the outputs.
+
+`run_scenario` is what `knifegrip run` and sweeps call. Its report is plain JSON data and holds
+the resolved scenario, so ``knifegrip run --config DIR/report.json`` repeats the run bit for bit.
+What a run writes into its directory::
+
+    report.json       the report (below)
+    scenario.toml     the resolved scenario, defaults included (`scenario_to_toml`)
+    scene.xml         the compiled scene as MJCF
+    timeseries.npz    every control tick (phase 1 only; `knifegrip.sim.episode_log`)
+    *.png             the plots (phase 1, unless outputs.plots is false)
+
+Report keys: success, reason, phases [{name, success, t_start, t_end, reason}], metrics, knife,
+params, scenario, timing {wall_s, sim_s, realtime_factor}, versions, outputs; phase 1 adds
+pinch and squeeze_window.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from knifegrip import __version__
+from knifegrip.report.knife_summary import knife_summary
+from knifegrip.scenario import Scenario, scenario_to_toml
+from knifegrip.sim.episode_log import EpisodeLog
+from knifegrip.sim.pivot_episode import TickObserver
+from knifegrip.sim.scene import Scene, compile_scene
+
+TIMING_KEYS = ("timing",)
+"""Report keys that measure the machine, not the episode (they differ between identical runs)."""
+
+
+def versions() -> dict:
+    """The software the run used."""
+    return {"knifegrip": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
+            "python": platform.python_version(), "platform": platform.platform()}
+
+
+def run_scenario(scenario: Scenario, out: Path | None = None, *, observer: TickObserver | None = None) -> dict:
+    """Run the episode of `scenario` and return its report (see the module docstring).
+
+    `out`: the directory to write into (created); None writes nothing. `observer`: called
+    every control tick of phase 1 (`knifegrip.sim.pivot_episode.TickObserver`); it only reads.
+
+    Never raises for a failed grasp: ``report["success"]`` is False and ``"reason"`` says why.
+
+    Raises:
+        InputError: a knife file that cannot be read, or an input the scene rejects.
+    """
+    built = compile_scene(scenario.scene_config())
+    params = {"mu": scenario.mu, "mu_board": scenario.mu_board, "eta": scenario.eta, "seed": scenario.seed,
+              "knife_yaw_deg": scenario.knife_yaw_deg, "knife_offset_m": list(scenario.knife_offset_m),
+              "squeeze_N": scenario.squeeze_N, "phases": scenario.phases}
+    if scenario.phases == "settle":
+        report, log, meta = _settle_report(built, params), None, None
+    else:
+        report, log, meta = _pivot_report(built, scenario, params, observer)
+    report["scenario"] = scenario.model_dump(mode="json")
+    report["versions"] = versions()
+    report["outputs"] = ["report.json", "scenario.toml", "scene.xml"]
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        if log is not None:
+            log.save(out / "timeseries.npz", meta=meta)
+            report["outputs"].append("timeseries.npz")
+            if scenario.outputs.plots:
+                from knifegrip.report.plots import plot_timeseries  # noqa: PLC0415 (matplotlib is slow to import)
+
+                report["outputs"] += [p.name for p in plot_timeseries(log.timeseries(meta=meta), out)]
+    report = json.loads(json.dumps(report, default=_json_default))
+    if out is not None:
+        (out / "report.json").write_text(json.dumps(report, indent=2))
+        (out / "scenario.toml").write_text(scenario_to_toml(scenario))
+        (out / "scene.xml").write_text(built.spec.to_xml())
+    return report
+
+
+def _json_default(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def _timing(wall_s: float, sim_s: float) -> dict:
+    return {"wall_s": wall_s, "sim_s": sim_s, "realtime_factor": sim_s / wall_s if wall_s > 0 else None}
+
+
+def _pivot_report(built: Scene, scenario: Scenario, params: dict,
+                  observer: TickObserver | None) -> tuple[dict, EpisodeLog, dict]:
+    from knifegrip.report.pivot_report import judge, pivot_metrics  # noqa: PLC0415
+    from knifegrip.sim.pivot_episode import run_pivot  # noqa: PLC0415
+
+    knife = built.config.knife
+    result = run_pivot(built, scenario.pivot_settings(), observer=observer)
+    metrics = pivot_metrics(result)
+    success, reason = judge(result, metrics, scenario.limits.to_limits())
+    phases = [{"name": p.name, "success": p.success, "t_start": p.t_start, "t_end": p.t_end, "reason": p.reason}
+              for p in result.phases]
+    meta = {"knife": knife.name, "p0": result.p0.tolist(), "params": params}
+    window = result.extra.get("window")
+    report = {
+        "success": success,
+        "reason": reason,
+        "phases": phases,
+        "metrics": metrics,
+        "knife": knife_summary(knife),
+        "params": params,
+        "pinch": result.plan.summary() if result.plan else None,
+        "squeeze_window": None if window is None else {
+            "f_min_N": window.f_min, "f_max_N": window.f_max, "feasible": window.feasible, "reason": window.reason,
+            "lower_limit": window.lower_limit, "upper_limit": window.upper_limit,
+            "paper_model": {"f_min_N": window.paper_f_min, "f_max_N": window.paper_f_max, "feasible": window.paper_feasible}},
+        "timing": _timing(result.wall_s, result.sim_s),
+    }
+    return report, result.log, meta
+
+
+def _settle_report(built: Scene, params: dict) -> dict:
+    from knifegrip.sim.settle import hold_and_settle  # noqa: PLC0415
+    from knifegrip.sim.wiring import wire  # noqa: PLC0415
+
+    start = time.perf_counter()
+    data = built.make_data()
+    settle = hold_and_settle(built, data, wire(built), duration=0.5)
+    wall = time.perf_counter() - start
+    below = float(built.model.body_subtreemass[built.model.body("ft_sensor").id])
+    weight = below * float(np.linalg.norm(built.model.opt.gravity))
+    ok = bool(settle.knife_motion_m < 1e-3 and settle.warnings == 0)
+    return {
+        "success": ok,
+        "reason": "knife settled under the held robot" if ok else "the knife did not settle",
+        "phases": [{"name": "settle", "success": ok, "t_start": 0.0, "t_end": settle.duration_s, "reason": ""}],
+        "metrics": {
+            "settle_knife_motion_m": settle.knife_motion_m,
+            "settle_knife_rotation_deg": settle.knife_rotation_deg,
+            "ft_static_force_N": settle.ft_force_world.tolist(),
+            "ft_static_relative_error": abs(settle.ft_force_world[2] - weight) / weight,
+            "point_on_board": built.placement.point_on_board,
+            "mujoco_warnings": settle.warnings,
+        },
+        "knife": knife_summary(built.config.knife),
+        "params": params,
+        "timing": _timing(wall, float(data.time)),
+    }
+
+
+__all__ = ["TIMING_KEYS", "run_scenario", "versions"]

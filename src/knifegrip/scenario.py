@@ -1,0 +1,429 @@
+"""The scenario: everything an episode depends on, as one typed, frozen, validated value.
+
+A scenario is the schema of a TOML file (`load_scenario`), of the ``"scenario"`` entry of a
+``report.json`` (so a report reruns its own episode) and of a sweep's axes. Every field has a
+default; those of the controllers and the timing are the library's own dataclass defaults, so
+a missing key means "what `run_pivot` would do anyway". Command-line flags and sweeps change
+single fields with `override` and dotted keys (``{"timing.t12": 4.0}``).
+
+Validation is strict: unknown keys, wrong types (``"1.0"`` or ``true`` for a number), NaN, and
+out-of-range values are `InputError`s whose message starts with the dotted key. Contact and
+gain ranges are those the simulation's own dataclasses check (`ContactSettings`,
+`ArmControllerConfig`): the scenario asks them instead of repeating their bounds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import tomllib
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import tomli_w
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from knifegrip.control.arm_controller import ArmControllerConfig
+from knifegrip.control.finger_controller import FingerGains
+from knifegrip.errors import InputError, ParameterError
+from knifegrip.geometry import KnifeSpec, handle_end, point_p0, resolve_knife
+from knifegrip.report.pivot_report import PivotLimits
+from knifegrip.sim.contact import ContactSettings
+from knifegrip.sim.pivot_episode import PivotSettings, PivotTiming
+from knifegrip.sim.scene import BoardGeometry, SceneConfig
+
+_TIMING, _FINGERS, _ARM = PivotTiming(), FingerGains(), ArmControllerConfig()
+_PIVOT, _LIMITS, _CONTACT = PivotSettings(), PivotLimits(), ContactSettings()
+
+BOARD_MARGIN_M = 0.01
+"""Closest the knife's footprint may come to the board's edge [m]."""
+
+Positive = Annotated[float, Field(gt=0)]
+Seconds = Annotated[float, Field(gt=0, le=60.0)]
+NonNegative = Annotated[float, Field(ge=0)]
+Gains6 = Annotated[tuple[float, float, float, float, float, float], Field(strict=False)]
+"""Six gains (3 position, 3 orientation); a TOML array is accepted for the tuple."""
+
+
+class _KeyedError(ValueError):
+    """A domain check's failure that belongs to a named key (not the section as a whole)."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(message)
+        self.key = key
+
+
+def _domain_check(build: Callable[[], object], key: str | None = None, keys: tuple[str, ...] = ()) -> None:
+    """Run one of the simulation's own checks; its ParameterError becomes a validation error of
+    `key`, or of the one of `keys` its message starts with."""
+    try:
+        build()
+    except ParameterError as err:
+        message = str(err).rstrip(".")
+        key = key or next((k for k in keys if message.split(" ", 1)[0] == k), None)
+        raise (_KeyedError(key, message) if key else ValueError(message)) from None
+
+
+class _Section(BaseModel):
+    """Strict, frozen, no unknown keys, no NaN or infinity."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=True, allow_inf_nan=False)
+
+
+class TimingScenario(_Section):
+    """Durations of the phase-1 phases [s] (`PivotTiming`)."""
+
+    settle: Seconds = _TIMING.settle
+    approach: Seconds = _TIMING.approach
+    descend: Seconds = _TIMING.descend
+    close: Seconds = _TIMING.close
+    preload: Seconds = _TIMING.preload
+    t01: Seconds = _TIMING.t01
+    t12: Seconds = _TIMING.t12
+    hold: Seconds = _TIMING.hold
+
+    def to_timing(self) -> PivotTiming:
+        return PivotTiming(**self.model_dump())
+
+
+class ArmScenario(_Section):
+    """Gains of the task-space arm controller (`ArmControllerConfig`, paper II-F)."""
+
+    kp: Gains6 = _ARM.kp
+    """K_a,p diagonal [1/s²]."""
+    kd: Gains6 = _ARM.kd
+    """K_a,d diagonal [1/s]."""
+    ki: Gains6 = _ARM.ki
+    """K_a,i diagonal [1/s³]."""
+    load: Literal["sensor", "model", "none"] = _ARM.load
+    pinv_damping: float = _ARM.pinv_damping
+    """Damped least-squares λ [m or rad]."""
+    integral_limit: float = _ARM.integral_limit
+    """Anti-windup bound [m s or rad s]."""
+
+    @model_validator(mode="after")
+    def _arm_accepts(self) -> ArmScenario:
+        _domain_check(self.to_config, keys=tuple(type(self).model_fields))
+        return self
+
+    def to_config(self) -> ArmControllerConfig:
+        return ArmControllerConfig(**self.model_dump())
+
+
+class FingerScenario(_Section):
+    """Fingertip gains of the hybrid finger controller (`FingerGains`, paper II-G)."""
+
+    kp: NonNegative = _FINGERS.kp
+    """Position stiffness [N/m]."""
+    kd: NonNegative = _FINGERS.kd
+    """Damping [N s/m]."""
+    ki: NonNegative = _FINGERS.ki
+    """Integral gain [N/(m s)]."""
+    force_kp: NonNegative = _FINGERS.force_kp
+    """Thumb normal-force proportional gain [-]."""
+    force_ki: NonNegative = _FINGERS.force_ki
+    """Thumb normal-force integral gain [1/s]."""
+    force_kd: NonNegative = _FINGERS.force_kd
+    """Thumb damping along its normal [N s/m]."""
+    integral_limit: Positive = _FINGERS.integral_limit
+    """Bound on ∫e dt [m s]."""
+    force_integral_limit: Positive = _FINGERS.force_integral_limit
+    """Bound on ∫(F_d − F) dt [N s]."""
+
+    def to_gains(self) -> FingerGains:
+        return FingerGains(**self.model_dump())
+
+
+class PivotScenario(_Section):
+    """The pivot's geometry and force margin (`PivotSettings`)."""
+
+    phi_deg: Annotated[float, Field(gt=0, lt=90)] = _PIVOT.phi_deg
+    """Tilt φ from K0 to K1 [deg] (paper II-A)."""
+    psi_overshoot_deg: Annotated[float, Field(ge=0, le=20)] = _PIVOT.psi_overshoot_deg
+    """How far past the handle's first touch of the hand the path is planned [deg]."""
+    behind_heel_fraction: Annotated[float, Field(gt=0, lt=1)] | None = _PIVOT.behind_heel_fraction
+    """Where the pinch crosses the handle, as a fraction of its length behind the heel; unset: searched."""
+    kappa: Annotated[float, Field(gt=0, le=1)] = _PIVOT.kappa
+    """Friction margin of the desired forces, μ_eff = κ μ [-]."""
+
+
+class LimitsScenario(_Section):
+    """The phase-1 invariants the judge checks (`PivotLimits`)."""
+
+    tip_slip_m: Positive = _LIMITS.tip_slip_m
+    contact_loss_s: Positive = _LIMITS.contact_loss_s
+    pivot_angle_error_deg: Positive = _LIMITS.pivot_angle_error_deg
+    knife_motion_before_pivot_m: Positive = _LIMITS.knife_motion_before_pivot_m
+
+    def to_limits(self) -> PivotLimits:
+        return PivotLimits(**self.model_dump())
+
+
+class OutputsScenario(_Section):
+    """What a run writes besides report.json, timeseries.npz, scene.xml and scenario.toml."""
+
+    video: bool = False
+    camera: str = "side"
+    html: bool = True
+    plots: bool = True
+
+
+class Scenario(_Section):
+    """One episode: the knife and its pose, the contacts, the controllers, the judge, the outputs."""
+
+    knife: str = "chef"
+    """A built-in knife name or the path of a knife .toml file."""
+    knife_yaw_deg: Annotated[float, Field(ge=-180, le=180)] = 0.0
+    """Heading of the knife (butt → point) about world z from world +x [deg]."""
+    knife_offset_m: Annotated[tuple[float, float], Field(strict=False)] = (0.0, 0.0)
+    """Offset of the knife's middle from the board's centre, world x and y [m]."""
+    mu: float = _CONTACT.mu
+    """Knife-finger friction coefficient [-]."""
+    mu_board: float = _CONTACT.mu_board
+    """Knife-board friction coefficient [-]."""
+    eta: float = _CONTACT.eta
+    """Knife-finger torsional friction coefficient [m]."""
+    squeeze_N: Positive | None = None
+    """Per-finger squeeze [N]; unset: chosen inside the squeeze window."""
+    phases: Literal["pivot", "settle"] = "pivot"
+    seed: Annotated[int, Field(ge=0)] = 0
+    """Recorded with the results (the episode is deterministic)."""
+    timing: TimingScenario = TimingScenario()
+    arm: ArmScenario = ArmScenario()
+    fingers: FingerScenario = FingerScenario()
+    pivot: PivotScenario = PivotScenario()
+    limits: LimitsScenario = LimitsScenario()
+    outputs: OutputsScenario = OutputsScenario()
+
+    @field_validator("knife")
+    @classmethod
+    def _knife_exists(cls, value: str) -> str:
+        try:
+            resolve_knife(value)
+        except InputError as err:
+            raise ValueError(str(err).rstrip(".")) from None
+        return value
+
+    @model_validator(mode="after")
+    def _contact_and_board(self) -> Scenario:
+        for key in ("mu", "mu_board", "eta"):
+            _domain_check(lambda: ContactSettings(**{key: getattr(self, key)}), key)
+        _check_on_board(self)
+        return self
+
+    # -- what the simulation takes -------------------------------------------------------
+    def knife_spec(self) -> KnifeSpec:
+        return resolve_knife(self.knife)
+
+    def contact(self) -> ContactSettings:
+        return ContactSettings(mu=self.mu, mu_board=self.mu_board, eta=self.eta)
+
+    def scene_config(self) -> SceneConfig:
+        return SceneConfig(knife=self.knife_spec(), contact=self.contact(), knife_yaw_deg=self.knife_yaw_deg,
+                           knife_offset_m=self.knife_offset_m)
+
+    def pivot_settings(self) -> PivotSettings:
+        return PivotSettings(squeeze=self.squeeze_N, phi_deg=self.pivot.phi_deg,
+                             psi_overshoot_deg=self.pivot.psi_overshoot_deg,
+                             behind_heel_fraction=self.pivot.behind_heel_fraction, kappa=self.pivot.kappa,
+                             timing=self.timing.to_timing(), finger_gains=self.fingers.to_gains(),
+                             arm=self.arm.to_config())
+
+
+def _check_on_board(s: Scenario, board: BoardGeometry = BoardGeometry()) -> None:
+    """The knife's footprint (its butt-to-point segment grown by its tallest section) stays on
+    the board, `BOARD_MARGIN_M` from every edge."""
+    spec = resolve_knife(s.knife)
+    half = float(point_p0(spec)[0] - handle_end(spec)[0]) / 2
+    grow = max(spec.blade.height, spec.handle.height) + BOARD_MARGIN_M
+    yaw = math.radians(s.knife_yaw_deg)
+    reach = np.abs(half * np.array([math.cos(yaw), math.sin(yaw)])) + grow + np.abs(s.knife_offset_m)
+    over = reach - np.array(board.size[:2]) / 2
+    if np.any(over > 0):
+        axis = "xy"[int(np.argmax(over))]
+        raise _KeyedError(
+            "knife_offset_m",
+            f"the {spec.name} knife at yaw {s.knife_yaw_deg:g}° and offset {tuple(s.knife_offset_m)} m "
+            f"reaches {1000 * float(over.max()):.0f} mm past the usable board along {axis} "
+            f"(board {board.size[0]:g} x {board.size[1]:g} m, {1000 * BOARD_MARGIN_M:.0f} mm margin)",
+        )
+
+
+# -- reading and writing ---------------------------------------------------------------------
+
+_SECTIONS: dict[str, type[BaseModel]] = {
+    "timing": TimingScenario, "arm": ArmScenario, "fingers": FingerScenario,
+    "pivot": PivotScenario, "limits": LimitsScenario, "outputs": OutputsScenario,
+}
+
+
+def scenario_from_mapping(data: Mapping[str, Any], *, source: str = "scenario") -> Scenario:
+    """Validate a mapping (a parsed TOML file, a report's ``"scenario"``) into a `Scenario`.
+
+    Raises:
+        InputError: one sentence that starts with `source` and the dotted key at fault.
+    """
+    if not isinstance(data, Mapping):
+        raise InputError(f"{source}: must be a table of keys (got {type(data).__name__}).")
+    try:
+        return Scenario.model_validate(dict(data))
+    except ValidationError as exc:
+        raise InputError(f"{source}: {_describe(exc)}.") from None
+
+
+def _describe(exc: ValidationError) -> str:
+    """The first validation error as '<dotted key> <what is wrong> (got <value>)'."""
+    err = exc.errors(include_url=False)[0]
+    cause = (err.get("ctx") or {}).get("error")
+    loc = [str(p) for p in err["loc"]]
+    if isinstance(cause, _KeyedError):
+        loc.append(cause.key)
+    key = ".".join(loc) or "scenario"
+    kind, got = err["type"], err.get("input")
+    if loc and loc[-1].isdigit():  # an item of an array: name the array
+        key = key.rpartition(".")[0]
+        if kind == "missing":
+            return f"{key} has too few items"
+    if kind == "extra_forbidden":
+        section = _SECTIONS.get(loc[0], Scenario) if len(loc) > 1 else Scenario
+        return f"{key} is not a known key (known here: {', '.join(section.model_fields)})"
+    if kind == "value_error":
+        message = str(cause) if cause is not None else err["msg"]
+        leaf = loc[-1] if loc else ""
+        # the simulation's checks start with the field's own name: put the dotted key there
+        return key + message[len(leaf):] if leaf and message.startswith(leaf + " ") else f"{key}: {message}"
+    if kind == "too_long":
+        return f"{key} has too many items (at most {err['ctx']['max_length']})"
+    if kind == "finite_number":
+        return f"{key} must be a finite number (got {got})"
+    msg = err["msg"].removeprefix("Input should be ").removeprefix("Value error, ")
+    return f"{key} should be {msg} (got {_show(got)})"
+
+
+def _show(value: Any) -> str:
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, bool):
+        return str(value).lower()
+    return repr(value) if isinstance(value, str) else str(value)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario: a ``.toml`` scenario file or a ``report.json`` (its ``"scenario"``).
+
+    A relative knife-file path in a scenario file is taken relative to that file.
+
+    Raises:
+        InputError: the file cannot be read or parsed, or the scenario is invalid (the message
+            names the file and the dotted key).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else type(exc).__name__
+        raise InputError(f"scenario {path}: cannot be read ({reason}).") from None
+    if path.suffix.lower() == ".json":
+        try:
+            report = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise InputError(f"scenario {path}: is not valid JSON ({exc}).") from None
+        if not isinstance(report, dict) or "scenario" not in report:
+            raise InputError(f"scenario {path}: a report.json must have a \"scenario\" entry (this one has none).")
+        data = report["scenario"]
+    else:
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise InputError(f"scenario {path}: is not valid TOML ({exc}).") from None
+        data = _knife_relative_to(data, path.parent)
+    return scenario_from_mapping(data, source=f"scenario {path}")
+
+
+def _knife_relative_to(data: dict, folder: Path) -> dict:
+    knife = data.get("knife")
+    if isinstance(knife, str) and knife.lower().endswith(".toml") and not Path(knife).is_absolute():
+        return {**data, "knife": str((folder / knife).resolve())}
+    return data
+
+
+def scenario_to_toml(s: Scenario) -> str:
+    """The whole scenario as TOML, defaults included, that `load_scenario` reads back equal.
+
+    TOML has no null: an unset optional key (``squeeze_N``, ``pivot.behind_heel_fraction``) is
+    left out, and a comment at the top says so."""
+    data = _drop_none(s.model_dump(mode="json"))
+    unset = [k for k in _dotted_keys(s.model_dump(mode="json")) if _get(data, k) is _MISSING]
+    head = "# knifegrip scenario (SI units, angles in degrees); `knifegrip run --config FILE`\n"
+    if unset:
+        head += f"# unset (chosen by the episode): {', '.join(unset)}\n"
+    return head + "\n" + _ARRAY.sub(_one_line,
+                                      tomli_w.dumps(data))
+
+
+_ARRAY = re.compile(r"\[\n((?:[ ]+[^\n\[\]{}\"]+,\n)+)\]")
+"""A multi-line array of numbers as tomli-w writes it (one item a line), to be put on one line."""
+
+
+def _one_line(match: re.Match) -> str:
+    return "[" + ", ".join(item.strip().rstrip(",") for item in match.group(1).splitlines()) + "]"
+
+
+_MISSING = object()
+
+
+def _drop_none(d: dict) -> dict:
+    return {k: _drop_none(v) if isinstance(v, dict) else v for k, v in d.items() if v is not None}
+
+
+def _dotted_keys(d: Mapping, prefix: str = "") -> list[str]:
+    keys = []
+    for k, v in d.items():
+        keys += _dotted_keys(v, f"{prefix}{k}.") if isinstance(v, Mapping) else [f"{prefix}{k}"]
+    return keys
+
+
+def _get(d: Mapping, dotted: str) -> Any:
+    for part in dotted.split("."):
+        if not isinstance(d, Mapping) or part not in d:
+            return _MISSING
+        d = d[part]
+    return d
+
+
+def override(s: Scenario, changes: Mapping[str, object], *, source: str = "override") -> Scenario:
+    """A copy of `s` with the fields at the dotted keys replaced (validated like a file).
+
+    Raises:
+        InputError: an unknown key, a wrong type or an out-of-range value (named by its key).
+    """
+    data = s.model_dump()
+    for dotted, value in changes.items():
+        *path, leaf = dotted.split(".")
+        node = data
+        for depth, part in enumerate(path):
+            if not isinstance(node.get(part), dict):
+                known = ", ".join(node) if isinstance(node, dict) else ""
+                where = ".".join(path[: depth + 1])
+                raise InputError(f"{source}: {where} is not a known section (known here: {known}).")
+            node = node[part]
+        node[leaf] = value
+    return scenario_from_mapping(data, source=source)
+
+
+__all__ = [
+    "ArmScenario",
+    "FingerScenario",
+    "LimitsScenario",
+    "OutputsScenario",
+    "PivotScenario",
+    "Scenario",
+    "TimingScenario",
+    "load_scenario",
+    "override",
+    "scenario_from_mapping",
+    "scenario_to_toml",
+]
