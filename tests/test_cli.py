@@ -128,3 +128,38 @@ def test_settle_run_writes_its_scenario_and_reruns_from_it(capsys, tmp_path) -> 
     again = json.loads(capsys.readouterr().out)
     assert again == json.loads((tmp_path / "b" / "report.json").read_text())
     assert {k: v for k, v in again.items() if k != "timing"} == {k: v for k, v in report.items() if k != "timing"}
+
+
+def _without_timing(report: dict) -> dict:
+    from knifegrip.episode import TIMING_KEYS
+
+    return {k: v for k, v in report.items() if k not in TIMING_KEYS}
+
+
+def test_run_reruns_bit_for_bit_from_its_report_with_live_progress(capsys, tmp_path, monkeypatch) -> None:
+    """One phase-1 episode with non-default fields; then its report.json as --config, with the
+    live line forced on (TTY_COMPATIBLE=1): the same report (but timing) and the same arrays."""
+    import numpy as np
+
+    from knifegrip.scenario import load_scenario
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    argv = ["run", "--mu", "0.9", "--set", "timing.hold=0.2", "--set", "outputs.plots=false", "--out", str(a)]
+    assert main([*argv, "--quiet"]) in (0, 1)
+    assert capsys.readouterr() == ("", "")
+    first = json.loads((a / "report.json").read_text())
+    assert first["scenario"]["mu"] == 0.9 and first["scenario"]["timing"]["hold"] == 0.2
+    assert load_scenario(a / "scenario.toml") == load_scenario(a / "report.json")
+
+    monkeypatch.setenv("TTY_COMPATIBLE", "1")
+    code = main(["run", "--config", str(a / "report.json"), "--out", str(b)])
+    out, err = capsys.readouterr()
+    assert "pivot" in err and "real time" in err  # the live line, on stderr
+    assert "phases" in out and "point slip" in out and str(b) in out  # the summary, on stdout
+    second = json.loads((b / "report.json").read_text())
+    assert code == (0 if second["success"] else 1)
+    assert _without_timing(second) == _without_timing(first)
+    with np.load(a / "timeseries.npz") as x, np.load(b / "timeseries.npz") as y:
+        assert x.files == y.files
+        for name in x.files:
+            assert np.array_equal(x[name], y[name], equal_nan=x[name].dtype.kind == "f"), name

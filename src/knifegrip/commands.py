@@ -113,12 +113,35 @@ def run(args: argparse.Namespace) -> int:
         print(scenario_to_toml(scenario), end="")
         return 0
     out = Path(args.out)
-    report = run_scenario(scenario, out)
+    if args.quiet or args.json:
+        report = run_scenario(scenario, out)
+    else:
+        report = _run_with_progress(scenario, out)
     if args.json:
         print(json.dumps(report, indent=2))
     elif not args.quiet:
-        _print_summary(report, out)
+        from rich.console import Console  # noqa: PLC0415
+
+        from knifegrip.report.summary import summary  # noqa: PLC0415
+
+        Console().print(summary(report, out))
     return 0 if report["success"] else 1
+
+
+def _run_with_progress(scenario: Scenario, out: Path) -> dict:
+    """The episode with its live line on stderr, drawn only when stderr is a terminal (as rich
+    sees it: TTY_COMPATIBLE=1 or FORCE_COLOR force it): a log file or CI output gets no
+    carriage-return redraws, and stdout stays the summary's (or the JSON's) alone."""
+    from rich.console import Console  # noqa: PLC0415
+
+    from knifegrip.episode import run_scenario  # noqa: PLC0415
+    from knifegrip.progress import LiveProgress  # noqa: PLC0415
+
+    console = Console(stderr=True)
+    if not console.is_terminal:
+        return run_scenario(scenario, out)
+    with LiveProgress(console) as live:
+        return run_scenario(scenario, out, observer=live)
 
 
 RUN_FLAGS = {"knife": "knife", "mu": "mu", "mu_board": "mu_board", "eta": "eta", "seed": "seed",
@@ -154,18 +177,3 @@ def _parse_set(item: str) -> tuple[str, object]:
     except tomllib.TOMLDecodeError:
         value = text
     return key.strip(), value
-
-
-def _print_summary(report: dict, out: Path) -> None:
-    verdict = "success" if report["success"] else "FAILED"
-    print(f"{verdict}: {report['reason']}")
-    for ph in report["phases"]:
-        print(f"  {ph['name']:<9} {ph['t_start']:6.2f} -> {ph['t_end']:6.2f} s  {'ok' if ph['success'] else 'failed: ' + ph['reason']}")
-    m = report["metrics"]
-    for key in ("tip_slip_max_m", "f0_min_N", "pinch_contact_lost_s", "pivot_angle_error_deg", "handle_palm_contact",
-                "force_rms_error_N", "squeeze_N", "squeeze_window_N", "knife_motion_before_pivot_m"):
-        if key in m:
-            print(f"  {key:<28} {m[key]}")
-    t = report["timing"]
-    print(f"  {t['sim_s']:.2f} s simulated in {t['wall_s']:.2f} s ({t['realtime_factor']:.2f}x real time)")
-    print(f"wrote {out}/: " + ", ".join(report.get("outputs", ["report.json"])))
