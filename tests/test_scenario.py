@@ -2,28 +2,19 @@
 
 import json
 import tomllib
+from pathlib import Path
 
 import pytest
 
 from knifegrip.control.arm_controller import ArmControllerConfig
 from knifegrip.errors import InputError
+from knifegrip.geometry import BUILTIN_KNIVES
 from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.scenario import Scenario, load_scenario, override, scenario_from_mapping, scenario_to_toml
 from knifegrip.sim.contact import ContactSettings
 from knifegrip.sim.pivot_episode import PivotSettings
 
-KNIFE = """name = "my-chef"
-[blade]
-length = 0.20
-height = 0.045
-thickness = 0.0022
-tip = "pointed"
-[handle]
-length = 0.12
-height = 0.025
-thickness = 0.019
-shape = "oval"
-"""
+KNIFE_FILE = Path(__file__).parent / "data" / "knives" / "my-chef.toml"
 
 CHANGED = {
     "knife": "santoku", "knife_yaw_deg": -12.5, "knife_offset_m": [0.015, -0.02], "mu": 0.7, "mu_board": 0.0,
@@ -107,6 +98,12 @@ def test_errors_name_the_dotted_key(changes, key: str) -> None:
     assert "\n" not in message
 
 
+@pytest.mark.parametrize("knife", sorted(BUILTIN_KNIVES))
+def test_every_builtin_knife_fits_the_board_at_the_default_pose_and_2_cm_offsets(knife: str) -> None:
+    for offset in ((0.0, 0.0), (0.02, 0.02), (-0.02, -0.02)):
+        assert scenario_from_mapping({"knife": knife, "knife_offset_m": offset}).knife_offset_m == offset
+
+
 def test_override_of_an_unknown_section_names_it() -> None:
     with pytest.raises(InputError, match=r"timingx is not a known section"):
         override(Scenario(), {"timingx.t12": 1.0})
@@ -134,7 +131,7 @@ def test_report_json_scenario_loads_back_equal(tmp_path) -> None:
 
 def test_knife_file_path_is_relative_to_the_scenario_file(tmp_path) -> None:
     (tmp_path / "knives").mkdir()
-    (tmp_path / "knives" / "mine.toml").write_text(KNIFE)
+    (tmp_path / "knives" / "mine.toml").write_text(KNIFE_FILE.read_text())
     (tmp_path / "s.toml").write_text('knife = "knives/mine.toml"\n')
     s = load_scenario(tmp_path / "s.toml")
     assert s.knife == str((tmp_path / "knives" / "mine.toml").resolve())

@@ -234,13 +234,17 @@ class Scenario(_Section):
 
 
 def _check_on_board(s: Scenario, board: BoardGeometry = BoardGeometry()) -> None:
-    """The knife's footprint (its butt-to-point segment grown by its tallest section) stays on
-    the board, `BOARD_MARGIN_M` from every edge."""
+    """The knife's outline (its bounding box in the knife's plane, which lies on the board)
+    stays on the board, `BOARD_MARGIN_M` from every edge."""
     spec = resolve_knife(s.knife)
-    half = float(point_p0(spec)[0] - handle_end(spec)[0]) / 2
-    grow = max(spec.blade.height, spec.handle.height) + BOARD_MARGIN_M
+    point, butt = point_p0(spec)[:2], handle_end(spec)[:2]
+    spine = spec.handle.height / 2
+    y0, y1 = min(-spine, spine - spec.blade.height), spine  # y points to the spine
+    middle = (point + butt) / 2  # what the offset places (`knifegrip.sim.scene.knife_placement`)
+    corners = np.array([[x, y] for x in (butt[0], point[0]) for y in (y0, y1)]) - middle
     yaw = math.radians(s.knife_yaw_deg)
-    reach = np.abs(half * np.array([math.cos(yaw), math.sin(yaw)])) + grow + np.abs(s.knife_offset_m)
+    turn = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    reach = np.abs(corners @ turn.T + s.knife_offset_m).max(axis=0) + BOARD_MARGIN_M
     over = reach - np.array(board.size[:2]) / 2
     if np.any(over > 0):
         axis = "xy"[int(np.argmax(over))]
