@@ -148,6 +148,10 @@ class PivotScenario(_Section):
     """Where the pinch crosses the handle, as a fraction of its length behind the heel; unset: searched."""
     kappa: Annotated[float, Field(gt=0, le=1)] = _PIVOT.kappa
     """Friction margin of the desired forces, μ_eff = κ μ [-]."""
+    steer_kp: Annotated[float, Field(ge=0, le=1)] = _PIVOT.steer_kp
+    """Proportional gain of the fingertips' steering of the held points of the knife [m/m]."""
+    steer_ki: Annotated[float, Field(ge=0, le=50)] = _PIVOT.steer_ki
+    """Integral gain of that steering [1/s]."""
 
 
 class LimitsScenario(_Section):
@@ -229,6 +233,7 @@ class Scenario(_Section):
         return PivotSettings(squeeze=self.squeeze_N, phi_deg=self.pivot.phi_deg,
                              psi_overshoot_deg=self.pivot.psi_overshoot_deg,
                              behind_heel_fraction=self.pivot.behind_heel_fraction, kappa=self.pivot.kappa,
+                             steer_kp=self.pivot.steer_kp, steer_ki=self.pivot.steer_ki,
                              timing=self.timing.to_timing(), finger_gains=self.fingers.to_gains(),
                              arm=self.arm.to_config())
 
