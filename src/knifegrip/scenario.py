@@ -234,13 +234,13 @@ class Scenario(_Section):
 
 
 def _check_on_board(s: Scenario, board: BoardGeometry = BoardGeometry()) -> None:
-    """The knife's footprint (its butt-to-point segment grown by its tallest section) stays on
-    the board, `BOARD_MARGIN_M` from every edge."""
+    """The knife's footprint (a rectangle along its butt-to-point segment, its tallest section
+    wide on either side) stays on the board, `BOARD_MARGIN_M` from every edge."""
     spec = resolve_knife(s.knife)
     half = float(point_p0(spec)[0] - handle_end(spec)[0]) / 2
-    grow = max(spec.blade.height, spec.handle.height) + BOARD_MARGIN_M
-    yaw = math.radians(s.knife_yaw_deg)
-    reach = np.abs(half * np.array([math.cos(yaw), math.sin(yaw)])) + grow + np.abs(s.knife_offset_m)
+    width = max(spec.blade.height, spec.handle.height)
+    c, si = abs(math.cos(math.radians(s.knife_yaw_deg))), abs(math.sin(math.radians(s.knife_yaw_deg)))
+    reach = np.array([half * c + width * si, half * si + width * c]) + BOARD_MARGIN_M + np.abs(s.knife_offset_m)
     over = reach - np.array(board.size[:2]) / 2
     if np.any(over > 0):
         axis = "xy"[int(np.argmax(over))]
