@@ -405,6 +405,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 break
     if phases:
         phases[-1].t_end = float(data.time)
+        if failure:  # the phase the episode stopped in is the one that failed
+            phases[-1].success, phases[-1].reason = False, failure
     # motion of the knife between the settled pose and the start of the pivot
     if plan is not None and pre_pivot_ref is not None:
         i0, i1 = int(round(timing.settle / dt)), int(round(t_pivot_start / dt))
