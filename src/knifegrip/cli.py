@@ -76,7 +76,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print only the report, as JSON")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.add_argument("--out", default="runs/default", help="output directory")
+    _add_sweep_parsers(sub)
     return parser
+
+
+def _add_sweep_parsers(sub) -> None:
+    p = sub.add_parser("sweep", help="run many scenarios from a sweep file into a SQLite database")
+    p.add_argument("--config", required=True, metavar="SWEEP.toml", help="sweep file (seed, runs, [base], [axes])")
+    p.add_argument("--out", required=True, metavar="RESULTS.db", help="results database (SQLite)")
+    p.add_argument("--runs", type=int, default=None, help="number of random runs (overrides the file's `runs`)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local process pool (default) or Ray")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes / Ray CPUs (default: the number of cores; with --address: the cluster's)")
+    p.add_argument("--address", default=None, help="Ray cluster to join (e.g. auto); default: a local Ray instance")
+    p.add_argument("--resume", action="store_true", help="run only the runs the database does not hold yet")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no closing line")
+
+    p = sub.add_parser("summarize", help="success rates, failure reasons, heat maps and exports of a sweep database")
+    p.add_argument("db", metavar="RESULTS.db", help="results database written by `knifegrip sweep`")
+    p.add_argument("--out", default=None, metavar="DIR", help="output directory (default: RESULTS_summary/ beside it)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -18,7 +18,7 @@ from knifegrip.sim.contact import ContactSettings
 
 
 def dispatch(args: argparse.Namespace) -> int:
-    handlers = {"knives": knives, "scene": scene, "run": run}
+    handlers = {"knives": knives, "scene": scene, "run": run, "sweep": sweep, "summarize": summarize}
     return handlers[args.command](args)
 
 
@@ -169,3 +169,37 @@ def _print_summary(report: dict, out: Path) -> None:
     t = report["timing"]
     print(f"  {t['sim_s']:.2f} s simulated in {t['wall_s']:.2f} s ({t['realtime_factor']:.2f}x real time)")
     print(f"wrote {out}/: " + ", ".join(report.get("outputs", ["report.json"])))
+
+
+def sweep(args: argparse.Namespace) -> int:
+    """The runs of a sweep file, each stored in the database as it finishes (exit 130 on Ctrl-C)."""
+    from knifegrip.sweep.plan import plan_sweep  # noqa: PLC0415
+    from knifegrip.sweep.runner import make_backend, run_sweep  # noqa: PLC0415
+    from knifegrip.sweep.spec import load_sweep  # noqa: PLC0415
+    from knifegrip.sweep.store import ResultStore  # noqa: PLC0415
+
+    spec = load_sweep(args.config)
+    planned = plan_sweep(spec, runs=args.runs)
+    backend = make_backend(args.backend, workers=args.workers, address=args.address)
+    with ResultStore(args.out) as store:
+        tally = run_sweep(planned, store, backend, resume=args.resume, quiet=args.quiet)
+        store.set_meta({"sweep_file": str(args.config), "sweep_text": Path(args.config).read_text(),
+                        "seed": str(spec.seed), "planned_runs": str(len(planned))})
+    done = ", ".join(f"{n} {status}" for status, n in sorted(tally.counts.items())) or "nothing to run"
+    if tally.interrupted:
+        print(f"interrupted: {done} stored in {args.out}; --resume runs the rest", file=sys.stderr)
+        return 130
+    if not args.quiet:
+        print(f"{tally.planned} runs planned, {tally.skipped} already stored; {done}; wrote {args.out}")
+    return 0
+
+
+def summarize(args: argparse.Namespace) -> int:
+    """summary.md, heat maps, runs.csv and runs.parquet of a sweep database."""
+    from knifegrip.sweep.summary import summarize as write_summary  # noqa: PLC0415
+
+    db = Path(args.db)
+    out = Path(args.out) if args.out else db.with_name(f"{db.stem}_summary")
+    files = write_summary(db, out)
+    print(f"wrote {out}/: " + ", ".join(p.name for p in files))
+    return 0
