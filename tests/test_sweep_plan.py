@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from knifegrip.errors import InputError
+from knifegrip.geometry import BUILTIN_KNIVES
 from knifegrip.sweep.plan import plan_sweep, run_id
 from knifegrip.sweep.spec import load_sweep, sweep_from_mapping
 
@@ -141,5 +142,5 @@ def test_the_shipped_sweep_files_plan() -> None:
     root = Path(__file__).resolve().parents[1] / "sweeps"
     paper = plan_sweep(load_sweep(root / "paper_ranges.toml"))
     assert len(paper) == 300
-    assert {r.scenario.knife for r in paper} == {"chef", "santoku", "paring", "utility", "bread", "cleaver"}
+    assert {r.scenario.knife for r in paper} == set(BUILTIN_KNIVES)
     assert len(plan_sweep(load_sweep(root / "smoke.toml"))) <= 6
