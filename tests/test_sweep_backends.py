@@ -54,6 +54,9 @@ def test_the_local_pool_runs_every_scenario(local_results) -> None:
         assert report["scenario"] == run.scenario.model_dump(mode="json")
         names = [p["name"] for p in report["phases"]]
         assert names == ["settle"] if run.scenario.phases == "settle" else names[:3] == ["settle", "approach", "descend"]
+        failed = [p for p in report["phases"] if not p["success"]]
+        if not report["success"] and names[-1] != "hold":  # stopped early: the phase it stopped in says why
+            assert failed == [report["phases"][-1]] and failed[0]["reason"] == report["reason"]
 
 
 def test_ray_gives_the_local_pools_results_bit_for_bit(local_results) -> None:
