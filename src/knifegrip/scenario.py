@@ -119,7 +119,9 @@ class FingerScenario(_Section):
     kp: NonNegative = _FINGERS.kp
     """Position stiffness [N/m]."""
     kd: NonNegative = _FINGERS.kd
-    """Damping [N s/m]."""
+    """Damping of a free fingertip [N s/m]."""
+    kd_holding: NonNegative = _FINGERS.kd_holding
+    """Damping once the knife is held (pivot, hold) [N s/m]."""
     ki: NonNegative = _FINGERS.ki
     """Integral gain [N/(m s)]."""
     force_kp: NonNegative = _FINGERS.force_kp

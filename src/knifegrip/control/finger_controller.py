@@ -40,7 +40,12 @@ class FingerGains:
     kp: float = 5000.0
     """Position stiffness [N/m]."""
     kd: float = 8.0
-    """Damping [N s/m]."""
+    """Damping of a free fingertip [N s/m] (explicit at 500 Hz, a free fingertip rings above
+    ~100)."""
+    kd_holding: float = 80.0
+    """Damping once the knife is held (pivot, hold) [N s/m]. The knife yawing on the two
+    fingertips' stiffness is a ~4 Hz mode that `kd` alone damps at ~2 %; the sway it excites
+    lifts the point off the board in hops."""
     ki: float = 20000.0
     """Integral gain on the position error [N/(m s)]."""
     force_kp: float = 0.3

@@ -72,6 +72,7 @@ def pivot_metrics(run: PivotRun) -> dict:
             "tip_slip_max_m": float(slip.max()),
             "tip_lift_max_m": float(np.max(tip[after, 2] - start[2])),
             "f0_min_N": float(log.f0[:n][until_touch].min()),
+            "board_contact_lost_s": _longest_run(log.f0[:n][until_touch] <= 0.0) * dt,
             "f0_min_hold_N": float(log.f0[:n][after & ~until_touch].min()) if (after & ~until_touch).any() else None,
             "pinch_contact_lost_s": _longest_run(lost[after]) * dt,
             "pivot_angle_final_deg": float(np.degrees(final)),
@@ -99,7 +100,11 @@ def judge(run: PivotRun, metrics: dict, limits: PivotLimits = PivotLimits()) -> 
          f"the knife moved {1000 * metrics['knife_motion_before_pivot_m']:.2f} mm before the pivot (limit {1000 * limits.knife_motion_before_pivot_m:.1f} mm)"),
         (metrics["tip_slip_max_m"] <= limits.tip_slip_m,
          f"the point slid {1000 * metrics['tip_slip_max_m']:.1f} mm on the board (limit {1000 * limits.tip_slip_m:.0f} mm)"),
-        (metrics["f0_min_N"] > 0.0, "the board stopped supporting the point during the pivot (f0 = 0)"),
+        # f0 = 0 for single 2 ms steps happens while the point stays on the board (the
+        # contact switching between vertices of the point's mesh); losing the support means
+        # longer: the same debounce as the pinch's contact loss.
+        (metrics["board_contact_lost_s"] <= limits.contact_loss_s,
+         f"the board stopped supporting the point during the pivot (f0 = 0 for {1000 * metrics['board_contact_lost_s']:.0f} ms)"),
         (metrics["pinch_contact_lost_s"] <= limits.contact_loss_s,
          f"a pinching finger lost the handle for {1000 * metrics['pinch_contact_lost_s']:.0f} ms"),
         (metrics["pivot_angle_error_deg"] <= limits.pivot_angle_error_deg,

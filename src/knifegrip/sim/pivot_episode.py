@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import time as _time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -83,7 +83,7 @@ class PivotSettings:
     squeeze: float | None = None
     """Per-finger squeeze [N]; None: chosen inside the squeeze window."""
     phi_deg: float = 3.0
-    psi_overshoot_deg: float = 2.0
+    psi_overshoot_deg: float = 0.5
     """How far past the handle's first touch of the hand the path goes [deg]."""
     behind_heel_fraction: float | None = None
     timing: PivotTiming = field(default_factory=PivotTiming)
@@ -355,6 +355,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 else:
                     c1, c2 = plan.pinch.p1, plan.pinch.p2
                 held_k[:] = (c1, c2)
+                pinch_ctrl.gains = replace(pinch_ctrl.gains, kd=pinch_ctrl.gains.kd_holding)
                 arm_ctrl = ArmController(model, sensors.layout, settings.arm)
                 pre_pivot_ref = (reading.knife_pos.copy(), reading.knife_rot.copy())
                 palm_path = _PalmPath(path, palm0_pos, palm0_rot)
@@ -462,6 +463,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     _log_angles(log, pivoted, past_k1, palm_rot_err, R1, x_w)
     # motion of the knife between the settled pose and the start of the pivot
     if plan is not None and pre_pivot_ref is not None:
+        t_pivot_start = phases[PHASES.index("pivot")].t_start
         i0, i1 = int(round(timing.settle / dt)), int(round(t_pivot_start / dt))
         knife_motion = _max_probe_motion(log, probes, mp.com, i0, i1)
     warnings = int(sum(w.number for w in data.warning))
