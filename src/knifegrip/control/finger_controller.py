@@ -46,8 +46,11 @@ class FingerGains:
     """Damping once the knife is held (pivot, hold) [N s/m]. The knife yawing on the two
     fingertips' stiffness is a ~4 Hz mode that `kd` alone damps at ~2 %; the sway it excites
     lifts the point off the board in hops."""
-    ki: float = 20000.0
-    """Integral gain on the position error [N/(m s)]."""
+    ki: float = 0.0
+    """Integral gain on the fingertip position error [N/(m s)]. Off by default: during the
+    pivot the episode's steering integrates the error of the knife itself, and a fingertip
+    integral (2e4 was tried) adds phase lag to the knife's ~4 Hz yaw mode on the fingertips
+    (nakiri: 5.5 -> 3.9 mm slip without it, paring and utility no longer drop the knife)."""
     force_kp: float = 0.3
     """Proportional gain on the thumb's normal-force error [-]."""
     force_ki: float = 20.0
