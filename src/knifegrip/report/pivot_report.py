@@ -18,6 +18,8 @@ class PivotLimits:
     contact_loss_s: float = 0.010
     pivot_angle_error_deg: float = 3.0
     knife_motion_before_pivot_m: float = 0.001
+    torque_saturation_fraction: float = 0.0
+    """Largest fraction of ticks with a motor at its torque limit (reported; `judge` does not check it)."""
 
 
 def _longest_run(mask: np.ndarray) -> int:

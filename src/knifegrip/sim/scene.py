@@ -217,6 +217,9 @@ def _add_cameras_and_light(spec: mujoco.MjSpec, config: SceneConfig) -> None:
     _look_at_camera(world, "top", eye=[bx + 1e-3, by, top + 0.9], target=[bx, by, top])
     _look_at_camera(world, "front", eye=[bx + 0.8, by - 0.2, top + 0.4], target=[bx, by, top + 0.08])
     _look_at_camera(world, "overview", eye=[bx + 1.2, by - 1.6, top + 0.9], target=[bx - 0.3, by, top + 0.2])
+    # Frames the pinch and the pivot: aimed a little above the knife's middle, toward the handle.
+    kx, ky = bx + config.knife_offset_m[0], by + config.knife_offset_m[1]
+    _look_at_camera(world, "hand", eye=[kx + 0.50, ky - 0.48, top + 0.40], target=[kx - 0.04, ky, top + 0.10])
 
 
 def _look_at_camera(body: mujoco.MjsBody, name: str, *, eye, target) -> None:

@@ -6,6 +6,7 @@ by `knifegrip.geometry.resting` agrees with the simulation.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -30,9 +31,13 @@ class SettleResult:
 
 
 def hold_and_settle(
-    scene: Scene, data: mujoco.MjData, wiring: Wiring, *, duration: float = 0.5
+    scene: Scene, data: mujoco.MjData, wiring: Wiring, *, duration: float = 0.5,
+    observer: Callable[[mujoco.MjData, str, None, int], None] | None = None,
 ) -> SettleResult:
-    """Hold the robot at its current pose for `duration` [s] and measure the knife's motion."""
+    """Hold the robot at its current pose for `duration` [s] and measure the knife's motion.
+
+    `observer`, if given, is called every step after `ctrl` is set and before the step, as
+    observer(data, "settle", None, step) (settling keeps no log); it must only read `data`."""
     model = scene.model
     reading = wiring.sensors.read(data)
     hold = JointHold(wiring.robot, arm_ref=reading.arm_q, hand_ref=reading.hand_q)
@@ -56,6 +61,8 @@ def hold_and_settle(
         ctrl, _ = wiring.actuators.ctrl(arm_tau, hand_tau)
         data.ctrl[:] = ctrl
         worst = max(worst, float(np.max(np.abs(ctrl[wiring.actuators.motor_ids[:6]]) / limits)))
+        if observer is not None:
+            observer(data, "settle", None, k)
         mujoco.mj_step(model, data)
         if k >= steps - tail:
             ft_sum += data.site_xmat[ft_site].reshape(3, 3) @ data.sensordata[adr : adr + 3]

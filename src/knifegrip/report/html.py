@@ -1,0 +1,186 @@
+"""`report.html`: one self-contained page per run, from its `report.json` and the files beside it.
+
+The page holds the scenario, the phase timeline, the metrics with pass or fail against the
+thresholds of `knifegrip.report.pivot_report.PivotLimits`, the plots (embedded as base64 PNG),
+a picture of the final state (`final_grasp.png`, embedded) and a link to `episode.mp4` when
+the run wrote one. It loads nothing from the network. Written with a jinja2 template
+(`templates/report.html.j2`, autoescaped: knife names come from user files).
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescape
+
+from knifegrip.report.pivot_report import PivotLimits
+from knifegrip.report.plots import PLOTS
+
+REPORT_HTML = "report.html"
+FINAL_GRASP_PNG = "final_grasp.png"
+VIDEO_MP4 = "episode.mp4"
+PHASE_COLOURS = ("#8fb3de", "#e7b67a", "#93c98d", "#cf9bd3", "#d9d27a", "#8fcfcf", "#e59a9a")
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """One invariant of a metric, shown as a row of the metrics table."""
+
+    key: str
+    label: str
+    op: str
+    """"<=", ">" or "is"."""
+    bound: float | bool
+    unit: str = ""
+    scale: float = 1.0
+    """Display value = SI value x scale."""
+
+    def passes(self, value: Any) -> bool:
+        if self.op == "is":
+            return value is self.bound
+        if value is None:
+            return False
+        return value <= self.bound if self.op == "<=" else value > self.bound
+
+    def limit_text(self) -> str:
+        if self.op == "is":
+            return "yes" if self.bound else "no"
+        sign = "≤" if self.op == "<=" else ">"
+        return f"{sign} {_number(self.bound * self.scale)} {self.unit}".rstrip()
+
+
+def thresholds(limits: PivotLimits) -> tuple[Threshold, ...]:
+    """The phase-1 invariants at `limits`, in the order the report shows them."""
+    return (
+        Threshold("knife_motion_before_pivot_m", "knife motion before the pivot", "<=",
+                  limits.knife_motion_before_pivot_m, "mm", 1e3),
+        Threshold("tip_slip_max_m", "point slip on the board", "<=", limits.tip_slip_m, "mm", 1e3),
+        Threshold("f0_min_N", "least board force f0 until the handle meets the hand", ">", 0.0, "N"),
+        Threshold("pinch_contact_lost_s", "longest loss of a pinching contact", "<=", limits.contact_loss_s, "ms", 1e3),
+        Threshold("pivot_angle_error_deg", "pivot angle error at the end", "<=", limits.pivot_angle_error_deg, "°"),
+        Threshold("handle_palm_contact", "handle touches the hand at the end", "is", True),
+        Threshold("torque_saturation_fraction", "ticks with a motor at its torque limit", "<=",
+                  limits.torque_saturation_fraction, "%", 100.0),
+    )
+
+
+def limits_of(report: dict) -> PivotLimits:
+    """The limits a report was judged with (its `limits` entry), else the defaults."""
+    given = report.get("limits") or {}
+    known = {f.name for f in fields(PivotLimits)}
+    return PivotLimits(**{k: v for k, v in given.items() if k in known})
+
+
+def _number(value: float) -> str:
+    return f"{value:.4g}"
+
+
+def _text(value: Any) -> str:
+    """A JSON value as a short string."""
+    if value is None:
+        return "—"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return _number(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_text(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return json.dumps(value)
+    return str(value)
+
+
+def _flatten(value: Any, prefix: str = "") -> list[tuple[str, str]]:
+    """(dotted key, text) rows of a nested JSON object."""
+    if not isinstance(value, dict):
+        return [(prefix, _text(value))]
+    rows = []
+    for key, sub in value.items():
+        rows += _flatten(sub, f"{prefix}.{key}" if prefix else str(key))
+    return rows
+
+
+def _data_uri(path: Path, mime: str) -> str:
+    return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+def _metric_rows(report: dict) -> list[dict[str, Any]]:
+    metrics = report.get("metrics") or {}
+    rows, checked = [], set()
+    for th in thresholds(limits_of(report)):
+        if th.key not in metrics:
+            continue
+        value = metrics[th.key]
+        shown = _text(value) if th.op == "is" or value is None else f"{_number(value * th.scale)} {th.unit}".rstrip()
+        rows.append({"label": th.label, "key": th.key, "value": shown, "limit": th.limit_text(),
+                     "verdict": "pass" if th.passes(value) else "fail"})
+        checked.add(th.key)
+    for key, value in metrics.items():
+        if key not in checked:
+            rows.append({"label": "", "key": key, "value": _text(value), "limit": "", "verdict": ""})
+    return rows
+
+
+def _phase_rows(report: dict) -> list[dict[str, Any]]:
+    phases = report.get("phases") or []
+    total = sum(max(p["t_end"] - p["t_start"], 0.0) for p in phases) or 1.0
+    return [
+        {**p, "duration": p["t_end"] - p["t_start"], "width": 100.0 * max(p["t_end"] - p["t_start"], 0.0) / total,
+         "colour": PHASE_COLOURS[k % len(PHASE_COLOURS)]}
+        for k, p in enumerate(phases)
+    ]
+
+
+def _sections(report: dict) -> list[tuple[str, list[tuple[str, str]]]]:
+    """The key-value tables of the page: what the run depended on and what it ran on."""
+    scenario = report.get("scenario") or report.get("params") or {}
+    run = {"timing": report.get("timing"), "versions": report.get("versions")}
+    sections = [("Scenario", _flatten(scenario)), ("Knife", _flatten(report.get("knife") or {}))]
+    for title, key in (("Pinch", "pinch"), ("Squeeze window", "squeeze_window"), ("Limits", "limits")):
+        if report.get(key):
+            sections.append((title, _flatten(report[key])))
+    sections.append(("Run", _flatten({k: v for k, v in run.items() if v})))
+    return sections
+
+
+def _environment() -> Environment:
+    return Environment(loader=PackageLoader("knifegrip.report", "templates"),
+                       autoescape=select_autoescape(["html", "j2"]), undefined=StrictUndefined,
+                       trim_blocks=True, lstrip_blocks=True)
+
+
+def write_html_report(report: dict, out_dir: Path) -> Path:
+    """Write `out_dir/report.html` for `report` (the content of report.json) and the files in `out_dir`.
+
+    Returns:
+        The path of the page.
+    """
+    out_dir = Path(out_dir)
+    plots = [{"name": name, "title": name.removesuffix(".png").replace("_", " "),
+              "uri": _data_uri(out_dir / name, "image/png")}
+             for name in PLOTS if (out_dir / name).is_file()]
+    grasp = out_dir / FINAL_GRASP_PNG
+    render_note = (report.get("final_grasp") or {}).get("error") or "no picture of the final state was rendered"
+    page = _environment().get_template("report.html.j2").render(
+        title=f"knifegrip: {(report.get('knife') or {}).get('name', 'run')}",
+        success=bool(report.get("success")),
+        reason=report.get("reason", ""),
+        phases=_phase_rows(report),
+        metrics=_metric_rows(report),
+        sections=_sections(report),
+        plots=plots,
+        final_grasp=_data_uri(grasp, "image/png") if grasp.is_file() else None,
+        final_grasp_note=render_note,
+        video=VIDEO_MP4 if (out_dir / VIDEO_MP4).is_file() else None,
+        outputs=report.get("outputs") or [],
+    )
+    path = out_dir / REPORT_HTML
+    path.write_text(page, encoding="utf-8")
+    return path
+
+
+__all__ = ["FINAL_GRASP_PNG", "REPORT_HTML", "VIDEO_MP4", "Threshold", "limits_of", "thresholds", "write_html_report"]

@@ -1,0 +1,138 @@
+"""Offscreen pictures of the scene with `mujoco.Renderer`, contacts and their forces drawn.
+
+Rendering reads `mjData` only. It draws with its own copy of the model, whose visual settings
+(shadow map, one shadow-casting light, contact marker sizes, force arrow scale) suit pictures
+of a hand on a knife; the simulation's model is never touched.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from knifegrip.errors import InputError
+from knifegrip.report.gl import NO_RENDERING_HINT, one_line
+
+DEFAULT_CAMERA = "hand"
+"""The scene's camera that frames the hand and the knife from the pinch to the end of the pivot."""
+WIDTH, HEIGHT = 960, 720
+"""Default picture size [px]."""
+SHADOW_SIZE = 1024
+"""Shadow map size [px] (the scene's 4096 is slow in software GL for no visible gain)."""
+CONTACT_WIDTH, CONTACT_HEIGHT = 0.05, 0.02
+"""Contact marker disc radius and thickness, as fractions of the model's mean body size."""
+FORCE_WIDTH = 0.03
+"""Force arrow radius, as a fraction of the model's mean body size."""
+FORCE_SCALE = 0.03
+"""Force arrow length per newton, relative to the model's mean body size over its mean mass."""
+STILL_SAMPLES = 4
+"""Multisamples of a still picture (antialiased edges)."""
+
+
+class RenderError(InputError):
+    """Offscreen rendering is impossible here, or a camera does not exist."""
+
+
+def picture_model(model: mujoco.MjModel, *, samples: int = STILL_SAMPLES) -> mujoco.MjModel:
+    """A copy of `model` with the visual settings of the pictures (same sizes, same bodies),
+    with `samples` multisamples per pixel."""
+    pic = copy.copy(model)
+    pic.vis.quality.shadowsize = SHADOW_SIZE
+    pic.vis.quality.offsamples = samples
+    pic.vis.scale.contactwidth = CONTACT_WIDTH
+    pic.vis.scale.contactheight = CONTACT_HEIGHT
+    pic.vis.scale.forcewidth = FORCE_WIDTH
+    pic.vis.map.force = FORCE_SCALE
+    # One shadow-casting light: every further one costs another full shadow pass per frame
+    # (in software GL it doubles the frame time) and its soft second shadow adds nothing.
+    casting = np.flatnonzero(pic.light_castshadow)
+    pic.light_castshadow[casting[1:]] = 0
+    return pic
+
+
+def contact_option() -> mujoco.MjvOption:
+    """Visual options that draw contact points and contact forces."""
+    opt = mujoco.MjvOption()
+    opt.flags[mujoco.mjtVisFlag.mjVIS_CONTACTPOINT] = True
+    opt.flags[mujoco.mjtVisFlag.mjVIS_CONTACTFORCE] = True
+    return opt
+
+
+def camera_names(model: mujoco.MjModel) -> list[str]:
+    return [model.camera(i).name for i in range(model.ncam)]
+
+
+def check_camera(model: mujoco.MjModel, camera: str) -> None:
+    """Raises:
+        RenderError: `model` has no camera named `camera` (the message lists those it has)."""
+    names = camera_names(model)
+    if camera not in names:
+        raise RenderError(f"unknown camera {camera!r}; the scene has {', '.join(names)}.")
+
+
+def offscreen(model: mujoco.MjModel, *, width: int = WIDTH, height: int = HEIGHT,
+              samples: int = STILL_SAMPLES) -> mujoco.Renderer:
+    """A renderer of `width` x `height` px on `picture_model(model, samples=samples)`.
+
+    Raises:
+        RenderError: no offscreen GL context can be made (the message says which backend failed).
+    """
+    backend = os.environ.get("MUJOCO_GL", "default")
+    try:
+        # Make the context first: a Renderer whose context failed half-way spews errors when
+        # it is garbage collected.
+        mujoco.GLContext(8, 8).free()
+    except Exception as err:  # noqa: BLE001 (any driver failure)
+        raise RenderError(f"cannot render offscreen with MUJOCO_GL={backend} ({one_line(err)}); {NO_RENDERING_HINT}.") from None
+    try:
+        return mujoco.Renderer(picture_model(model, samples=samples), height=height, width=width)
+    except Exception as err:  # noqa: BLE001
+        raise RenderError(f"cannot render offscreen with MUJOCO_GL={backend} ({one_line(err)}); {NO_RENDERING_HINT}.") from None
+
+
+def draw(renderer: mujoco.Renderer, data: mujoco.MjData, camera: str, option: mujoco.MjvOption) -> NDArray[np.uint8]:
+    """One RGB frame (height x width x 3) of `data` seen from `camera`; reads `data` only."""
+    renderer.update_scene(data, camera=camera, scene_option=option)
+    return renderer.render()
+
+
+def render_final_grasp(model: mujoco.MjModel, data: mujoco.MjData, path: Path, camera: str = DEFAULT_CAMERA) -> Path:
+    """Write a PNG of the state in `data` (contacts and forces drawn) to `path`.
+
+    Kinematics and contacts are recomputed on a copy of `data`, so the picture shows exactly
+    the state in `qpos` and `data` is left as it was.
+
+    Raises:
+        RenderError: rendering is impossible here, or `camera` does not exist.
+    """
+    from PIL import Image  # noqa: PLC0415
+
+    check_camera(model, camera)
+    state = copy.copy(data)
+    mujoco.mj_forward(model, state)
+    renderer = offscreen(model)
+    try:
+        frame = draw(renderer, state, camera, contact_option())
+    finally:
+        renderer.close()
+    path = Path(path)
+    Image.fromarray(frame).save(path)
+    return path
+
+
+__all__ = [
+    "DEFAULT_CAMERA",
+    "RenderError",
+    "camera_names",
+    "check_camera",
+    "contact_option",
+    "draw",
+    "offscreen",
+    "picture_model",
+    "render_final_grasp",
+]
