@@ -20,10 +20,23 @@ EXIT_GRASP_FAILED = 1
 EXIT_BAD_INPUT = 2
 
 
-def _default_gl_backend() -> None:
-    """Offscreen rendering needs a GL backend chosen before mujoco is imported."""
-    if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+CAMERAS = "hand, side, top, front, overview"
+
+
+def _default_gl_backend() -> bool:
+    """Offscreen rendering needs a GL backend chosen before mujoco is imported: EGL when there
+    is no display. True when this function made the choice (and may fall back to OSMesa)."""
+    if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY") and "mujoco" not in sys.modules:
         os.environ["MUJOCO_GL"] = "egl"
+        return True
+    return False
+
+
+def _renders(args: argparse.Namespace) -> str | None:
+    """"required" when the command is pointless without pictures, "optional" when it renders."""
+    if (args.command == "run" and args.video) or (args.command == "scene" and args.render):
+        return "required"
+    return "optional" if args.command == "run" else None
 
 
 class _Parser(argparse.ArgumentParser):
@@ -52,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_contact_flags(p)
     p.add_argument("--export", metavar="scene.xml", help="write the compiled scene as MJCF")
     p.add_argument("--render", metavar="scene.png", help="render the home pose offscreen to a PNG")
-    p.add_argument("--camera", default="overview", help="camera for --render (overview, side, top, front)")
+    p.add_argument("--camera", default="overview", help=f"camera for --render ({CAMERAS})")
     p.add_argument("--view", action="store_true", help="open the interactive viewer")
 
     p = sub.add_parser("run", help="run an episode and write its outputs")
@@ -69,15 +82,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print only the report, as JSON")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.add_argument("--out", default="runs/default", help="output directory")
+    p.add_argument("--video", action="store_true", help="also render the episode to DIR/episode.mp4 (30 fps, H.264)")
+    p.add_argument("--camera", default="hand", help=f"camera of the video, the final picture and the viewer ({CAMERAS})")
+    p.add_argument("--view", action="store_true", help="play the episode live in the MuJoCo viewer (needs a display)")
+    p.add_argument("--speed", type=float, default=1.0, help="viewer playback speed, times real time (default 1)")
+
+    p = sub.add_parser("plot", help="regenerate the plots and report.html of a run from its timeseries.npz")
+    p.add_argument("dir", metavar="DIR", help="a directory written by `knifegrip run`")
+    p.add_argument("--quiet", action="store_true", help="print nothing")
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
-    _default_gl_backend()
-    from knifegrip import commands  # noqa: PLC0415 (mujoco loads after MUJOCO_GL is set)
-
+    chose_egl = _default_gl_backend()
     try:
+        if chose_egl and _renders(args):
+            from knifegrip.report.gl import egl_or_osmesa  # noqa: PLC0415
+
+            rerun = egl_or_osmesa(argv, required=_renders(args) == "required")
+            if rerun is not None:
+                return rerun
+        from knifegrip import commands  # noqa: PLC0415 (mujoco loads after MUJOCO_GL is set)
+
         return commands.dispatch(args)
     except InputError as err:
         print(f"knifegrip: error: {err}", file=sys.stderr)

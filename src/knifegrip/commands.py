@@ -7,6 +7,7 @@ import json
 import platform
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import mujoco
@@ -26,7 +27,7 @@ from knifegrip.sim.contact import ContactSettings
 
 
 def dispatch(args: argparse.Namespace) -> int:
-    handlers = {"knives": knives, "scene": scene, "run": run}
+    handlers = {"knives": knives, "scene": scene, "run": run, "plot": plot}
     return handlers[args.command](args)
 
 
@@ -78,24 +79,6 @@ def knives(args: argparse.Namespace) -> int:
     return 0
 
 
-def _render(model: mujoco.MjModel, data: mujoco.MjData, path: Path, camera: str) -> None:
-    try:
-        renderer = mujoco.Renderer(model, height=720, width=960)
-    except Exception as err:  # no GL context: say so in one sentence
-        raise InputError(
-            f"cannot render offscreen ({err}); set MUJOCO_GL=egl or MUJOCO_GL=osmesa"
-        ) from err
-    from PIL import Image  # noqa: PLC0415
-
-    try:
-        renderer.update_scene(data, camera=camera)
-    except Exception as err:
-        names = [model.camera(i).name for i in range(model.ncam)]
-        raise InputError(f"unknown camera {camera!r}; the scene has {names}") from err
-    Image.fromarray(renderer.render()).save(path)
-    renderer.close()
-
-
 def scene(args: argparse.Namespace) -> int:
     from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: PLC0415
 
@@ -107,7 +90,9 @@ def scene(args: argparse.Namespace) -> int:
         print(f"wrote {args.export}")
     if args.render:
         Path(args.render).parent.mkdir(parents=True, exist_ok=True)
-        _render(built.model, data, Path(args.render), args.camera)
+        from knifegrip.report.render import render_final_grasp  # noqa: PLC0415
+
+        render_final_grasp(built.model, data, Path(args.render), args.camera)
         print(f"wrote {args.render}")
     if args.view:
         _view(built.model, data)
@@ -119,12 +104,9 @@ def scene(args: argparse.Namespace) -> int:
 
 
 def _view(model: mujoco.MjModel, data: mujoco.MjData) -> None:
-    import os  # noqa: PLC0415
+    from knifegrip.report.viewer import require_display  # noqa: PLC0415
 
-    if sys.platform.startswith("linux") and not os.environ.get("DISPLAY") and not os.environ.get(
-        "WAYLAND_DISPLAY"
-    ):
-        raise InputError("--view needs a display (DISPLAY is not set); use --render for a picture")
+    require_display()
     import mujoco.viewer  # noqa: PLC0415
 
     mujoco.viewer.launch(model, data)
@@ -143,22 +125,42 @@ def run(args: argparse.Namespace) -> int:
                          knife_offset_m=(args.knife_offset[0], args.knife_offset[1]))
     out.mkdir(parents=True, exist_ok=True)
     built = compile_scene(config)
+    outputs = _outputs(built, out, args)
     params = {"mu": contact.mu, "mu_board": contact.mu_board, "eta": contact.eta, "seed": args.seed,
               "knife_yaw_deg": args.knife_yaw, "knife_offset_m": list(args.knife_offset),
               "squeeze_N": args.squeeze, "phases": args.phases}
     if args.phases == "settle":
-        report = _settle_report(built, knife, params)
+        report = _settle_report(built, knife, params, observer=outputs)
     else:
-        report = _pivot_report(built, knife, params, args, out)
+        report = _pivot_report(built, knife, params, args, out, observer=outputs)
     report["versions"] = {"knifegrip": __version__, "mujoco": mujoco.__version__,
                           "python": platform.python_version(), "platform": platform.platform()}
+    outputs.finish(report)
     (out / "report.json").write_text(json.dumps(report, indent=2, default=_json_default))
     (out / "scene.xml").write_text(built.spec.to_xml())
     if args.json:
         print(json.dumps(report, indent=2, default=_json_default))
     elif not args.quiet:
         _print_summary(report, out)
+    outputs.close()
     return 0 if report["success"] else 1
+
+
+def _outputs(built, out: Path, args: argparse.Namespace):
+    """The observer and writer of the outputs the `run` flags ask for (report.html always)."""
+    from knifegrip.report.outputs import OutputOptions, RunOutputs  # noqa: PLC0415
+
+    return RunOutputs(built.model, out, OutputOptions(video=args.video, camera=args.camera, view=args.view, speed=args.speed))
+
+
+def plot(args: argparse.Namespace) -> int:
+    """Regenerate the plots and report.html of a run directory from its time series."""
+    from knifegrip.report.outputs import regenerate  # noqa: PLC0415
+
+    written = regenerate(Path(args.dir))
+    if not args.quiet:
+        print(f"wrote {args.dir}/: " + ", ".join(p.name for p in written))
+    return 0
 
 
 def _json_default(value):
@@ -184,14 +186,15 @@ def _print_summary(report: dict, out: Path) -> None:
     print(f"wrote {out}/: " + ", ".join(report.get("outputs", ["report.json"])))
 
 
-def _pivot_report(built, knife: KnifeSpec, params: dict, args: argparse.Namespace, out: Path) -> dict:
+def _pivot_report(built, knife: KnifeSpec, params: dict, args: argparse.Namespace, out: Path, observer=None) -> dict:
     from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics  # noqa: PLC0415
     from knifegrip.report.plots import plot_timeseries  # noqa: PLC0415
     from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: PLC0415
 
-    result = run_pivot(built, PivotSettings(squeeze=args.squeeze))
+    result = run_pivot(built, PivotSettings(squeeze=args.squeeze), observer=observer)
     metrics = pivot_metrics(result)
-    success, reason = judge(result, metrics, PivotLimits(tip_slip_m=args.tip_slip_limit))
+    limits = PivotLimits(tip_slip_m=args.tip_slip_limit)
+    success, reason = judge(result, metrics, limits)
     phases = [{"name": p.name, "success": p.success, "t_start": p.t_start, "t_end": p.t_end, "reason": p.reason}
               for p in result.phases]
     meta = {"knife": knife.name, "p0": result.p0.tolist(), "params": params}
@@ -205,6 +208,7 @@ def _pivot_report(built, knife: KnifeSpec, params: dict, args: argparse.Namespac
         "metrics": metrics,
         "knife": {**knife_summary(knife), "name": knife.name, "mass_kg": mass_properties(knife).mass},
         "params": params,
+        "limits": asdict(limits),
         "pinch": result.plan.summary() if result.plan else None,
         "squeeze_window": None if window is None else {
             "f_min_N": window.f_min, "f_max_N": window.f_max, "feasible": window.feasible, "reason": window.reason,
@@ -216,13 +220,13 @@ def _pivot_report(built, knife: KnifeSpec, params: dict, args: argparse.Namespac
     }
 
 
-def _settle_report(built, knife: KnifeSpec, params: dict) -> dict:
+def _settle_report(built, knife: KnifeSpec, params: dict, observer=None) -> dict:
     from knifegrip.sim.settle import hold_and_settle  # noqa: PLC0415
     from knifegrip.sim.wiring import wire  # noqa: PLC0415
 
     start = time.perf_counter()
     data = built.make_data()
-    settle = hold_and_settle(built, data, wire(built), duration=0.5)
+    settle = hold_and_settle(built, data, wire(built), duration=0.5, observer=observer)
     wall = time.perf_counter() - start
     below = float(built.model.body_subtreemass[built.model.body("ft_sensor").id])
     weight = below * float(np.linalg.norm(built.model.opt.gravity))
