@@ -91,8 +91,8 @@ def test_metrics_are_judged_against_pivot_limits(tmp_path) -> None:
     assert v["handle_palm_contact"] == ("yes", "yes", "pass")
     assert v["torque_saturation_fraction"][2] == "pass"
     assert len(v) == 7
-    # the limits the run was judged with (report["limits"]) win over the defaults
-    v = _verdicts(write_html_report(pivot_report(limits={"tip_slip_m": 0.01}), tmp_path))
+    # the limits the run was judged with (report["scenario"]["limits"]) win over the defaults
+    v = _verdicts(write_html_report(pivot_report(scenario={"limits": {"tip_slip_m": 0.01}}), tmp_path))
     assert v["tip_slip_max_m"] == ("5.7 mm", "≤ 10 mm", "pass")
     bad = pivot_report()
     bad["metrics"].update(f0_min_N=0.0, handle_palm_contact=False, torque_saturation_fraction=0.002)

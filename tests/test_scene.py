@@ -91,3 +91,31 @@ def test_same_configuration_gives_bit_identical_results() -> None:
         runs.append((data.qpos.copy(), data.qvel.copy(), data.sensordata.copy()))
     for a, b in zip(*runs):
         assert np.array_equal(a, b)
+
+
+def test_the_scene_has_the_documented_cameras(chef_scene) -> None:
+    from knifegrip.cli import CAMERAS as CLI_CAMERAS  # noqa: PLC0415
+    from knifegrip.sim.scene import CAMERAS  # noqa: PLC0415
+
+    model = chef_scene.model
+    assert sorted(model.camera(i).name for i in range(model.ncam)) == sorted(CAMERAS)
+    assert CLI_CAMERAS == ", ".join(CAMERAS)
+
+
+def test_a_camera_changes_no_dynamics(monkeypatch) -> None:
+    """The `hand` camera (added for the pictures) leaves every step bit for bit as it was."""
+    from knifegrip.sim import scene as scene_module  # noqa: PLC0415
+
+    def settled():
+        scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
+        data = scene.make_data()
+        hold_and_settle(scene, data, wire(scene), duration=0.2)
+        return scene.model.ncam, (data.qpos.copy(), data.qvel.copy(), data.qacc.copy(), data.sensordata.copy())
+
+    ncam, with_hand = settled()
+    add = scene_module._look_at_camera
+    monkeypatch.setattr(scene_module, "_look_at_camera", lambda body, name, **kw: name == "hand" or add(body, name, **kw))
+    fewer, without = settled()
+    assert fewer == ncam - 1
+    for a, b in zip(with_hand, without):
+        assert np.array_equal(a, b)

@@ -57,8 +57,9 @@ def test_run_video_is_30_fps_h264_and_the_report_is_the_same_without_it(tmp_path
     assert main([*argv, "--video", "--out", str(tmp_path / "video")]) == 0
     plain, video = (json.loads((tmp_path / d / "report.json").read_text()) for d in ("plain", "video"))
     assert "episode.mp4" in video["outputs"] and "episode.mp4" not in plain["outputs"]
+    assert (plain["scenario"]["outputs"]["video"], video["scenario"]["outputs"]["video"]) == (False, True)
     for report in (plain, video):
-        del report["timing"], report["outputs"]
+        del report["timing"], report["outputs"], report["scenario"]["outputs"]["video"]
     assert plain == video
     meta, frames = _frames(tmp_path / "video" / "episode.mp4")
     assert meta["codec"] == "h264" and meta["fps"] == FPS

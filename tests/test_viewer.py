@@ -80,3 +80,22 @@ def test_view_plays_copies_at_the_requested_speed(tmp_path, capsys, monkeypatch)
     # at the end it showed the final state, in its own copies of the model and the data
     assert viewer.data.time == sim_s == pytest.approx(SETTLE_S)
     assert "close the viewer window" in capsys.readouterr().err
+
+
+def test_a_rerun_of_a_viewed_run_opens_no_viewer(tmp_path, capsys, monkeypatch) -> None:
+    """--view is not stored in the scenario: report.json reruns without a window (and headless)."""
+    import mujoco.viewer  # noqa: PLC0415
+
+    opened = []
+    monkeypatch.setenv("DISPLAY", ":0")
+    monkeypatch.setattr(mujoco.viewer, "launch_passive", lambda m, d: opened.append(_FakeViewer(m, d)) or opened[-1])
+    assert main(["run", "--phases", "settle", "--quiet", "--view", "--speed", "4", "--out", str(tmp_path / "a")]) == 0
+    assert len(opened) == 1
+    monkeypatch.delenv("DISPLAY")
+    assert main(["run", "--config", str(tmp_path / "a" / "report.json"), "--quiet", "--out", str(tmp_path / "b")]) == 0
+    assert len(opened) == 1
+
+
+def test_speed_without_view_is_exit_2(tmp_path, capsys) -> None:
+    assert main(["run", "--phases", "settle", "--speed", "2", "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.strip() == "knifegrip: error: --speed sets the viewer's playback speed; it needs --view."

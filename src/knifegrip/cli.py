@@ -68,35 +68,69 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--camera", default="overview", help=f"camera for --render ({CAMERAS})")
     p.add_argument("--view", action="store_true", help="open the interactive viewer")
 
-    p = sub.add_parser("run", help="run an episode and write its outputs")
-    p.add_argument("--knife", default="chef", help="built-in knife name or a knife file (.toml)")
+    p = sub.add_parser("run", help="run an episode and write its outputs",
+                       description="Run the episode of a scenario: the defaults, or --config FILE, "
+                                   "with each flag below overriding its one field.")
+    p.add_argument("--config", metavar="FILE", help="scenario file (.toml) or a report.json to rerun")
+    p.add_argument("--print-config", action="store_true",
+                   help="print the resolved scenario as TOML (defaults included) and exit")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override any scenario field by its dotted key, e.g. --set timing.t12=4.0 (repeatable)")
+    p.add_argument("--knife", default=None, help="built-in knife name or a knife file (.toml) (default chef)")
     _add_contact_flags(p)
-    p.add_argument("--seed", type=int, default=0, help="recorded in the report (the episode is deterministic)")
-    p.add_argument("--phases", choices=("pivot", "settle"), default="pivot",
+    p.add_argument("--seed", type=int, default=None, help="recorded in the report (the episode is deterministic)")
+    p.add_argument("--phases", choices=("pivot", "settle"), default=None,
                    help="pivot: approach, pinch and pivot (phase 1, default); settle: only let the knife settle")
     p.add_argument("--squeeze", type=float, default=None, help="per-finger squeeze [N] (default: inside the squeeze window)")
-    p.add_argument("--knife-yaw", type=float, default=0.0, help="heading of the knife on the board [deg]")
-    p.add_argument("--knife-offset", type=float, nargs=2, default=(0.0, 0.0), metavar=("DX", "DY"),
-                   help="offset of the knife's middle from the board centre [m]")
-    p.add_argument("--tip-slip-limit", type=float, default=0.005, help="largest allowed point slip [m] (default 0.005)")
+    p.add_argument("--knife-yaw", type=float, default=None, help="heading of the knife on the board [deg] (default 0)")
+    p.add_argument("--knife-offset", type=float, nargs=2, default=None, metavar=("DX", "DY"),
+                   help="offset of the knife's middle from the board centre [m] (default 0 0)")
+    p.add_argument("--tip-slip-limit", type=float, default=None, help="largest allowed point slip [m] (default 0.005)")
     p.add_argument("--json", action="store_true", help="print only the report, as JSON")
     p.add_argument("--quiet", action="store_true", help="print nothing")
     p.add_argument("--out", default="runs/default", help="output directory")
-    p.add_argument("--video", action="store_true", help="also render the episode to DIR/episode.mp4 (30 fps, H.264)")
-    p.add_argument("--camera", default="hand", help=f"camera of the video, the final picture and the viewer ({CAMERAS})")
-    p.add_argument("--view", action="store_true", help="play the episode live in the MuJoCo viewer (needs a display)")
-    p.add_argument("--speed", type=float, default=1.0, help="viewer playback speed, times real time (default 1)")
+    p.add_argument("--video", action=argparse.BooleanOptionalAction, default=None,
+                   help="render the episode to DIR/episode.mp4, 30 fps H.264 (overrides outputs.video)")
+    p.add_argument("--camera", default=None,
+                   help=f"camera of the video, the final picture and the viewer ({CAMERAS}; overrides outputs.camera)")
+    p.add_argument("--view", action="store_true",
+                   help="play the episode live in the MuJoCo viewer (needs a display; never stored in the scenario)")
+    p.add_argument("--speed", type=float, default=None, help="--view's playback speed, times real time (default 1)")
 
     p = sub.add_parser("plot", help="regenerate the plots and report.html of a run from its timeseries.npz")
     p.add_argument("dir", metavar="DIR", help="a directory written by `knifegrip run`")
     p.add_argument("--quiet", action="store_true", help="print nothing")
+    _add_sweep_parsers(sub)
+
+    from knifegrip.bench import add_arguments as add_bench_arguments  # noqa: PLC0415
+
+    p = sub.add_parser("bench", help="time an episode, the bare physics, the controller and the solvers")
+    add_bench_arguments(p)
     return parser
+
+
+def _add_sweep_parsers(sub) -> None:
+    p = sub.add_parser("sweep", help="run many scenarios from a sweep file into a SQLite database")
+    p.add_argument("--config", required=True, metavar="SWEEP.toml", help="sweep file (seed, runs, [base], [axes])")
+    p.add_argument("--out", required=True, metavar="RESULTS.db", help="results database (SQLite)")
+    p.add_argument("--runs", type=int, default=None, help="number of random runs (overrides the file's `runs`)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local process pool (default) or Ray")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes / Ray CPUs (default: the number of cores; with --address: the cluster's)")
+    p.add_argument("--address", default=None, help="Ray cluster to join (e.g. auto); default: a local Ray instance")
+    p.add_argument("--resume", action="store_true", help="run only the runs the database does not hold yet")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no closing line")
+
+    p = sub.add_parser("summarize", help="success rates, failure reasons, heat maps and exports of a sweep database")
+    p.add_argument("db", metavar="RESULTS.db", help="results database written by `knifegrip sweep`")
+    p.add_argument("--out", default=None, metavar="DIR", help="output directory (default: RESULTS_summary/ beside it)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    chose_egl = _default_gl_backend()  # first: building the parser imports mujoco (`knifegrip.bench`)
     args = build_parser().parse_args(argv)
-    chose_egl = _default_gl_backend()
     try:
         if chose_egl and _renders(args):
             from knifegrip.report.gl import egl_or_osmesa  # noqa: PLC0415

@@ -18,7 +18,6 @@ from typing import Any
 from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescape
 
 from knifegrip.report.pivot_report import PivotLimits
-from knifegrip.report.plots import PLOTS
 
 REPORT_HTML = "report.html"
 FINAL_GRASP_PNG = "final_grasp.png"
@@ -69,8 +68,8 @@ def thresholds(limits: PivotLimits) -> tuple[Threshold, ...]:
 
 
 def limits_of(report: dict) -> PivotLimits:
-    """The limits a report was judged with (its `limits` entry), else the defaults."""
-    given = report.get("limits") or {}
+    """The limits a report was judged with (those of its scenario), else the defaults."""
+    given = (report.get("scenario") or {}).get("limits") or {}
     known = {f.name for f in fields(PivotLimits)}
     return PivotLimits(**{k: v for k, v in given.items() if k in known})
 
@@ -140,7 +139,7 @@ def _sections(report: dict) -> list[tuple[str, list[tuple[str, str]]]]:
     scenario = report.get("scenario") or report.get("params") or {}
     run = {"timing": report.get("timing"), "versions": report.get("versions")}
     sections = [("Scenario", _flatten(scenario)), ("Knife", _flatten(report.get("knife") or {}))]
-    for title, key in (("Pinch", "pinch"), ("Squeeze window", "squeeze_window"), ("Limits", "limits")):
+    for title, key in (("Pinch", "pinch"), ("Squeeze window", "squeeze_window")):
         if report.get(key):
             sections.append((title, _flatten(report[key])))
     sections.append(("Run", _flatten({k: v for k, v in run.items() if v})))
@@ -159,6 +158,8 @@ def write_html_report(report: dict, out_dir: Path) -> Path:
     Returns:
         The path of the page.
     """
+    from knifegrip.report.plots import PLOTS  # noqa: PLC0415 (matplotlib is slow to import; sweeps never need it)
+
     out_dir = Path(out_dir)
     plots = [{"name": name, "title": name.removesuffix(".png").replace("_", " "),
               "uri": _data_uri(out_dir / name, "image/png")}

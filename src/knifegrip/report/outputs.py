@@ -1,99 +1,105 @@
 """What a run shows and writes beside `report.json`: video, live viewer, final picture, report.html.
 
-`RunOutputs` is made before the episode (so a missing display or GL backend fails before any
-simulation), observes it tick by tick, and at the end writes the outputs::
+`knifegrip.episode.run_scenario` makes a `RunOutputs` before the episode (so a missing display
+or GL backend fails before any simulation), lets its `observer` watch the episode, and at the
+end has it write the files::
 
-    outputs = RunOutputs(scene.model, out, OutputOptions(video=True))
-    run = run_pivot(scene, settings, observer=outputs)
-    report = ...                       # the report dict of the run
-    outputs.finish(report)             # episode.mp4 closed, final_grasp.png, report.html
-    (out / "report.json").write_text(json.dumps(report))
-    outputs.close()                    # waits for the viewer window, if one is open
+    with RunOutputs(scene.model, out, scenario.outputs, view_speed=None) as outputs:
+        run = run_pivot(scene, settings, observer=fan_out(progress, outputs.observer))
+        report = ...                   # the report dict of the run
+        outputs.finish(report)         # episode.mp4 closed, final_grasp.png; names in report["outputs"]
+        outputs.write_html(report)     # report.html
+    # leaving the block waits for the viewer window, if one is open
 
-`regenerate(out)` is `knifegrip plot DIR`: the plots again from `timeseries.npz`, and the page.
+With `out_dir=None` (sweeps) nothing is rendered or written; only a viewer asked for by
+`view_speed` is opened. `regenerate(out)` is `knifegrip plot DIR`: the plots again from
+`timeseries.npz`, and the page.
 """
 
 from __future__ import annotations
 
 import json
 import sys
-from dataclasses import dataclass
 from pathlib import Path
+from types import TracebackType
 
 import mujoco
 
 from knifegrip.errors import InputError
 from knifegrip.report.html import FINAL_GRASP_PNG, REPORT_HTML, VIDEO_MP4, write_html_report
-from knifegrip.report.plots import plot_timeseries
-from knifegrip.report.render import DEFAULT_CAMERA, RenderError, check_camera, render_final_grasp
+from knifegrip.report.render import RenderError, check_camera, render_final_grasp
 from knifegrip.report.video import VideoRecorder
 from knifegrip.report.viewer import LiveViewer
-from knifegrip.sim.episode_log import load_timeseries
+from knifegrip.scenario import OutputsScenario
+from knifegrip.sim.episode_log import EpisodeLog, load_timeseries
+from knifegrip.sim.observers import fan_out
+from knifegrip.sim.pivot_episode import TickObserver
 
 TIMESERIES_NPZ = "timeseries.npz"
 REPORT_JSON = "report.json"
 
 
-@dataclass(frozen=True)
-class OutputOptions:
-    """Which outputs a run makes besides report.json (the `outputs` of a scenario)."""
-
-    video: bool = False
-    """Write episode.mp4."""
-    camera: str = DEFAULT_CAMERA
-    """Camera of the video, the final picture and the viewer."""
-    html: bool = True
-    """Write report.html (and final_grasp.png)."""
-    view: bool = False
-    """Play the episode live in the viewer."""
-    speed: float = 1.0
-    """Viewer playback speed, as a multiple of real time."""
-
-
 class RunOutputs:
-    """The observer of one run and the writer of its outputs (see the module docstring).
+    """The observers of one run and the writer of its outputs (see the module docstring).
+
+    Args:
+        model: the episode's model (only read; pictures use copies of it).
+        out_dir: the run's directory; None renders and writes nothing.
+        options: which files to write (`video`, `html`) and from which `camera`.
+        view_speed: play the episode live in the viewer at this multiple of real time; None: no viewer.
 
     Raises:
-        InputError: an unknown camera, no display for the viewer, no offscreen GL for the video.
+        InputError: an unknown camera, no display for the viewer, a non-positive speed.
+        RenderError: no offscreen GL for the video.
     """
 
-    def __init__(self, model: mujoco.MjModel, out_dir: Path, options: OutputOptions = OutputOptions()) -> None:
+    def __init__(self, model: mujoco.MjModel, out_dir: Path | None, options: OutputsScenario, *,
+                 view_speed: float | None = None) -> None:
         check_camera(model, options.camera)
         self._model = model
-        self._out = Path(out_dir)
+        self._out = None if out_dir is None else Path(out_dir)
         self._options = options
         self._data: mujoco.MjData | None = None
-        self._viewer = LiveViewer(model, speed=options.speed, camera=options.camera) if options.view else None
-        self._video = VideoRecorder(model, self._out / VIDEO_MP4, camera=options.camera) if options.video else None
+        self._viewer = None if view_speed is None else LiveViewer(model, speed=view_speed, camera=options.camera)
+        self._video = None
+        if self._out is not None and options.video:
+            self._out.mkdir(parents=True, exist_ok=True)
+            try:
+                self._video = VideoRecorder(model, self._out / VIDEO_MP4, camera=options.camera)
+            except BaseException:
+                self.close(wait=False)
+                raise
+        self._pictured = self._out is not None and options.html
+        self.observer: TickObserver | None = fan_out(self._video, self._viewer, self._keep if self._pictured else None)
+        """What watches the episode (None when nothing does)."""
 
-    def __call__(self, data: mujoco.MjData, phase: str, log: object, tick: int) -> None:
-        """Observer hook (reads `data` only); keeps the episode's data to picture its last state."""
+    def _keep(self, data: mujoco.MjData, phase: str, log: EpisodeLog | None, tick: int) -> None:
+        """Keeps the episode's data, to picture its last state."""
         self._data = data
-        if self._video is not None:
-            self._video(data, phase, log, tick)
-        if self._viewer is not None:
-            self._viewer(data, phase, log, tick)
 
     def finish(self, report: dict) -> dict:
-        """Close the video, picture the final state and write report.html; record them in `report`.
+        """Close the video and picture the final state; record them in `report` (changed in place).
 
-        Adds `final_grasp` ({"file", "camera"} or {"file": None, "error"}) and the new files to
-        `report["outputs"]`, and the video's rendering wall time to `report["timing"]`.
+        Adds `final_grasp` ({"file", "camera"} or {"file": None, "error"}), the files it will
+        have written to `report["outputs"]` (report.html included, written by `write_html`),
+        and the video's rendering wall time to `report["timing"]`.
         """
         written = []
         if self._video is not None:
             summary = self._video.close()
             report.setdefault("timing", {})["video_wall_s"] = summary.render_wall_s
             written.append(VIDEO_MP4)
-        if self._options.html:
+        if self._pictured:
             report["final_grasp"] = self._picture_final_state()
             if report["final_grasp"]["file"]:
                 written.append(FINAL_GRASP_PNG)
             written.append(REPORT_HTML)
         report["outputs"] = [*report.get("outputs", []), *written]
-        if self._options.html:
-            write_html_report(report, self._out)
         return report
+
+    def write_html(self, report: dict) -> Path | None:
+        """Write report.html of `report` (plain JSON data) if the options ask for it."""
+        return write_html_report(report, self._out) if self._pictured else None
 
     def _picture_final_state(self) -> dict:
         if self._data is None:
@@ -105,10 +111,19 @@ class RunOutputs:
             return {"file": None, "error": str(err).rstrip(".")}
         return {"file": FINAL_GRASP_PNG, "camera": self._options.camera}
 
-    def close(self) -> None:
-        """Wait for the viewer window to be closed, if one is open."""
+    def close(self, *, wait: bool = True) -> None:
+        """Finish the video file (if `finish` did not) and close the viewer, first waiting for
+        the user to close its window if `wait`."""
+        if self._video is not None:
+            self._video.close()
         if self._viewer is not None:
-            self._viewer.close()
+            self._viewer.close(wait=wait)
+
+    def __enter__(self) -> RunOutputs:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
+        self.close(wait=exc_type is None)
 
 
 def regenerate(out_dir: Path) -> list[Path]:
@@ -117,6 +132,8 @@ def regenerate(out_dir: Path) -> list[Path]:
     Raises:
         InputError: DIR/timeseries.npz or DIR/report.json missing or malformed.
     """
+    from knifegrip.report.plots import plot_timeseries  # noqa: PLC0415 (matplotlib is slow to import)
+
     out_dir = Path(out_dir)
     ts = load_timeseries(out_dir / TIMESERIES_NPZ)
     report_path = out_dir / REPORT_JSON
@@ -131,4 +148,4 @@ def regenerate(out_dir: Path) -> list[Path]:
     return [*plot_timeseries(ts, out_dir), write_html_report(report, out_dir)]
 
 
-__all__ = ["OutputOptions", "RunOutputs", "regenerate"]
+__all__ = ["RunOutputs", "regenerate"]

@@ -29,12 +29,11 @@ CLOSE_TIMEOUT_S = 5.0
 """Longest wait for the viewer's thread to tear its window down [s]."""
 
 
-def require_display(what: str = "--view") -> None:
+def require_display(instead: str = "use --video to record the episode instead") -> None:
     """Raises:
-        InputError: on Linux, neither DISPLAY nor WAYLAND_DISPLAY is set."""
+        InputError: on Linux, neither DISPLAY nor WAYLAND_DISPLAY is set (the message ends with `instead`)."""
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise InputError(f"{what} needs a display (neither DISPLAY nor WAYLAND_DISPLAY is set); "
-                         "use --video to record the episode instead")
+        raise InputError(f"--view needs a display (neither DISPLAY nor WAYLAND_DISPLAY is set); {instead}")
 
 
 class LiveViewer:
