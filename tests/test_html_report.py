@@ -23,7 +23,7 @@ CHROMEDRIVER = Path("/usr/bin/chromedriver")
 FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync")
 
-METRICS = {"knife_motion_before_pivot_m": 0.0004, "tip_slip_max_m": 0.0057, "f0_min_N": 0.4,
+METRICS = {"knife_motion_before_pivot_m": 0.0004, "tip_slip_max_m": 0.0057, "f0_min_N": 0.4, "board_contact_lost_s": 0.004,
            "pinch_contact_lost_s": 0.0, "pivot_angle_error_deg": 0.64, "handle_palm_contact": True,
            "torque_saturation_fraction": 0.0, "force_rms_error_N": 0.46}
 
@@ -87,7 +87,8 @@ def test_metrics_are_judged_against_pivot_limits(tmp_path) -> None:
     assert v["tip_slip_max_m"] == ("5.7 mm", f"≤ {1000 * d.tip_slip_m:g} mm", "fail")
     assert v["pinch_contact_lost_s"] == ("0 ms", f"≤ {1000 * d.contact_loss_s:g} ms", "pass")
     assert v["pivot_angle_error_deg"][1:] == (f"≤ {d.pivot_angle_error_deg:g} °", "pass")
-    assert v["f0_min_N"][1:] == ("> 0 N", "pass")
+    assert v["board_contact_lost_s"] == ("4 ms", f"≤ {1000 * d.contact_loss_s:g} ms", "pass")
+    assert "f0_min_N" not in v  # shown, but judged by the length of its zeros, as `judge` does
     assert v["handle_palm_contact"] == ("yes", "yes", "pass")
     assert v["torque_saturation_fraction"][2] == "pass"
     assert len(v) == 7
@@ -95,9 +96,9 @@ def test_metrics_are_judged_against_pivot_limits(tmp_path) -> None:
     v = _verdicts(write_html_report(pivot_report(scenario={"limits": {"tip_slip_m": 0.01}}), tmp_path))
     assert v["tip_slip_max_m"] == ("5.7 mm", "≤ 10 mm", "pass")
     bad = pivot_report()
-    bad["metrics"].update(f0_min_N=0.0, handle_palm_contact=False, torque_saturation_fraction=0.002)
+    bad["metrics"].update(board_contact_lost_s=0.012, handle_palm_contact=False, torque_saturation_fraction=0.002)
     v = _verdicts(write_html_report(bad, tmp_path))
-    assert [v[k][2] for k in ("f0_min_N", "handle_palm_contact", "torque_saturation_fraction")] == ["fail"] * 3
+    assert [v[k][2] for k in ("board_contact_lost_s", "handle_palm_contact", "torque_saturation_fraction")] == ["fail"] * 3
 
 
 def test_page_is_self_contained_and_escaped(tmp_path) -> None:
