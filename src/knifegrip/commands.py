@@ -18,7 +18,8 @@ from knifegrip.sim.contact import ContactSettings
 
 
 def dispatch(args: argparse.Namespace) -> int:
-    handlers = {"knives": knives, "scene": scene, "run": run, "sweep": sweep, "summarize": summarize, "bench": bench}
+    handlers = {"knives": knives, "scene": scene, "run": run, "plot": plot, "sweep": sweep, "summarize": summarize,
+                "bench": bench}
     return handlers[args.command](args)
 
 
@@ -58,24 +59,6 @@ def knives(args: argparse.Namespace) -> int:
     return 0
 
 
-def _render(model: mujoco.MjModel, data: mujoco.MjData, path: Path, camera: str) -> None:
-    try:
-        renderer = mujoco.Renderer(model, height=720, width=960)
-    except Exception as err:  # no GL context: say so in one sentence
-        raise InputError(
-            f"cannot render offscreen ({err}); set MUJOCO_GL=egl or MUJOCO_GL=osmesa"
-        ) from err
-    from PIL import Image  # noqa: PLC0415
-
-    try:
-        renderer.update_scene(data, camera=camera)
-    except Exception as err:
-        names = [model.camera(i).name for i in range(model.ncam)]
-        raise InputError(f"unknown camera {camera!r}; the scene has {names}") from err
-    Image.fromarray(renderer.render()).save(path)
-    renderer.close()
-
-
 def scene(args: argparse.Namespace) -> int:
     from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: PLC0415
 
@@ -87,7 +70,9 @@ def scene(args: argparse.Namespace) -> int:
         print(f"wrote {args.export}")
     if args.render:
         Path(args.render).parent.mkdir(parents=True, exist_ok=True)
-        _render(built.model, data, Path(args.render), args.camera)
+        from knifegrip.report.render import render_final_grasp  # noqa: PLC0415
+
+        render_final_grasp(built.model, data, Path(args.render), args.camera)
         print(f"wrote {args.render}")
     if args.view:
         _view(built.model, data)
@@ -99,12 +84,9 @@ def scene(args: argparse.Namespace) -> int:
 
 
 def _view(model: mujoco.MjModel, data: mujoco.MjData) -> None:
-    import os  # noqa: PLC0415
+    from knifegrip.report.viewer import require_display  # noqa: PLC0415
 
-    if sys.platform.startswith("linux") and not os.environ.get("DISPLAY") and not os.environ.get(
-        "WAYLAND_DISPLAY"
-    ):
-        raise InputError("--view needs a display (DISPLAY is not set); use --render for a picture")
+    require_display("use --render for a picture")
     import mujoco.viewer  # noqa: PLC0415
 
     mujoco.viewer.launch(model, data)
@@ -119,10 +101,11 @@ def run(args: argparse.Namespace) -> int:
         print(scenario_to_toml(scenario), end="")
         return 0
     out = Path(args.out)
+    view_speed = _view_speed(args)
     if args.quiet or args.json:
-        report = run_scenario(scenario, out)
+        report = run_scenario(scenario, out, view_speed=view_speed)
     else:
-        report = _run_with_progress(scenario, out)
+        report = _run_with_progress(scenario, out, view_speed)
     if args.json:
         print(json.dumps(report, indent=2))
     elif not args.quiet:
@@ -134,7 +117,20 @@ def run(args: argparse.Namespace) -> int:
     return 0 if report["success"] else 1
 
 
-def _run_with_progress(scenario: Scenario, out: Path) -> dict:
+def _view_speed(args: argparse.Namespace) -> float | None:
+    """The viewer's playback speed of --view/--speed (None: no viewer).
+
+    Raises:
+        InputError: --speed without --view.
+    """
+    if args.speed is not None and not args.view:
+        raise InputError("--speed sets the viewer's playback speed; it needs --view.")
+    if not args.view:
+        return None
+    return 1.0 if args.speed is None else args.speed
+
+
+def _run_with_progress(scenario: Scenario, out: Path, view_speed: float | None) -> dict:
     """The episode with its live line on stderr, drawn only when stderr is a terminal (as rich
     sees it: TTY_COMPATIBLE=1 or FORCE_COLOR force it): a log file or CI output gets no
     carriage-return redraws, and stdout stays the summary's (or the JSON's) alone."""
@@ -145,14 +141,15 @@ def _run_with_progress(scenario: Scenario, out: Path) -> dict:
 
     console = Console(stderr=True)
     if not console.is_terminal:
-        return run_scenario(scenario, out)
+        return run_scenario(scenario, out, view_speed=view_speed)
     with LiveProgress(console) as live:
-        return run_scenario(scenario, out, observer=live)
+        return run_scenario(scenario, out, observer=live, view_speed=view_speed)
 
 
 RUN_FLAGS = {"knife": "knife", "mu": "mu", "mu_board": "mu_board", "eta": "eta", "seed": "seed",
              "phases": "phases", "squeeze": "squeeze_N", "knife_yaw": "knife_yaw_deg",
-             "knife_offset": "knife_offset_m", "tip_slip_limit": "limits.tip_slip_m"}
+             "knife_offset": "knife_offset_m", "tip_slip_limit": "limits.tip_slip_m",
+             "video": "outputs.video", "camera": "outputs.camera"}
 """`knifegrip run` flag (argparse dest) -> the scenario key it overrides."""
 
 
@@ -183,6 +180,16 @@ def _parse_set(item: str) -> tuple[str, object]:
     except tomllib.TOMLDecodeError:
         value = text
     return key.strip(), value
+
+
+def plot(args: argparse.Namespace) -> int:
+    """Regenerate the plots and report.html of a run directory from its time series."""
+    from knifegrip.report.outputs import regenerate  # noqa: PLC0415
+
+    written = regenerate(Path(args.dir))
+    if not args.quiet:
+        print(f"wrote {args.dir}/: " + ", ".join(p.name for p in written))
+    return 0
 
 
 def sweep(args: argparse.Namespace) -> int:

@@ -9,10 +9,13 @@ What a run writes into its directory::
     scene.xml         the compiled scene as MJCF
     timeseries.npz    every control tick (phase 1 only; `knifegrip.sim.episode_log`)
     *.png             the plots (phase 1, unless outputs.plots is false)
+    episode.mp4       the video, if outputs.video (`knifegrip.report.video`)
+    final_grasp.png   the final state from outputs.camera, unless outputs.html is false
+    report.html       one self-contained page of all of the above, unless outputs.html is false
 
 Report keys: success, reason, phases [{name, success, t_start, t_end, reason}], metrics, knife,
-params, scenario, timing {wall_s, sim_s, realtime_factor}, versions, outputs; phase 1 adds
-pinch and squeeze_window.
+params, scenario, timing {wall_s, sim_s, realtime_factor[, video_wall_s]}, versions, outputs,
+final_grasp (with outputs.html); phase 1 adds pinch and squeeze_window.
 """
 
 from __future__ import annotations
@@ -27,8 +30,10 @@ import numpy as np
 
 from knifegrip import __version__
 from knifegrip.report.knife_summary import knife_summary
+from knifegrip.report.outputs import RunOutputs
 from knifegrip.scenario import Scenario, scenario_to_toml
 from knifegrip.sim.episode_log import EpisodeLog
+from knifegrip.sim.observers import fan_out
 from knifegrip.sim.pivot_episode import TickObserver
 from knifegrip.sim.scene import Scene, compile_scene
 
@@ -42,43 +47,53 @@ def versions() -> dict:
             "python": platform.python_version(), "platform": platform.platform()}
 
 
-def run_scenario(scenario: Scenario, out: Path | None = None, *, observer: TickObserver | None = None) -> dict:
+def run_scenario(scenario: Scenario, out: Path | None = None, *, observer: TickObserver | None = None,
+                 view_speed: float | None = None) -> dict:
     """Run the episode of `scenario` and return its report (see the module docstring).
 
-    `out`: the directory to write into (created); None writes nothing. `observer`: called
-    every control tick of phase 1 (`knifegrip.sim.pivot_episode.TickObserver`); it only reads.
+    Args:
+        out: the directory to write into (created); None renders and writes nothing (sweeps).
+        observer: called every control tick of phase 1 (`knifegrip.sim.pivot_episode.TickObserver`),
+            beside the video and the viewer; it only reads.
+        view_speed: play the episode live in MuJoCo's viewer at this multiple of real time and
+            wait for its window to be closed before returning; None (default): no viewer. Not a
+            scenario field, so a rerun from a report never opens a window.
 
     Never raises for a failed grasp: ``report["success"]`` is False and ``"reason"`` says why.
 
     Raises:
-        InputError: a knife file that cannot be read, or an input the scene rejects.
+        InputError: a knife file that cannot be read, an input the scene rejects, no display for
+            the viewer, no offscreen rendering for the video (all before the episode starts).
     """
     built = compile_scene(scenario.scene_config())
     params = {"mu": scenario.mu, "mu_board": scenario.mu_board, "eta": scenario.eta, "seed": scenario.seed,
               "knife_yaw_deg": scenario.knife_yaw_deg, "knife_offset_m": list(scenario.knife_offset_m),
               "squeeze_N": scenario.squeeze_N, "phases": scenario.phases}
-    if scenario.phases == "settle":
-        report, log, meta = _settle_report(built, params), None, None
-    else:
-        report, log, meta = _pivot_report(built, scenario, params, observer)
-    report["scenario"] = scenario.model_dump(mode="json")
-    report["versions"] = versions()
-    report["outputs"] = ["report.json", "scenario.toml", "scene.xml"]
-    if out is not None:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        if log is not None:
-            log.save(out / "timeseries.npz", meta=meta)
-            report["outputs"].append("timeseries.npz")
-            if scenario.outputs.plots:
-                from knifegrip.report.plots import plot_timeseries  # noqa: PLC0415 (matplotlib is slow to import)
+    with RunOutputs(built.model, out, scenario.outputs, view_speed=view_speed) as outputs:
+        if scenario.phases == "settle":
+            report, log, meta = _settle_report(built, params, outputs.observer), None, None
+        else:
+            report, log, meta = _pivot_report(built, scenario, params, fan_out(observer, outputs.observer))
+        report["scenario"] = scenario.model_dump(mode="json")
+        report["versions"] = versions()
+        report["outputs"] = ["report.json", "scenario.toml", "scene.xml"]
+        if out is not None:
+            out = Path(out)
+            out.mkdir(parents=True, exist_ok=True)
+            if log is not None:
+                log.save(out / "timeseries.npz", meta=meta)
+                report["outputs"].append("timeseries.npz")
+                if scenario.outputs.plots:
+                    from knifegrip.report.plots import plot_timeseries  # noqa: PLC0415 (matplotlib is slow to import)
 
-                report["outputs"] += [p.name for p in plot_timeseries(log.timeseries(meta=meta), out)]
-    report = json.loads(json.dumps(report, default=_json_default))
-    if out is not None:
-        (out / "report.json").write_text(json.dumps(report, indent=2))
-        (out / "scenario.toml").write_text(scenario_to_toml(scenario))
-        (out / "scene.xml").write_text(built.spec.to_xml())
+                    report["outputs"] += [p.name for p in plot_timeseries(log.timeseries(meta=meta), out)]
+            outputs.finish(report)
+        report = json.loads(json.dumps(report, default=_json_default))
+        if out is not None:
+            (out / "report.json").write_text(json.dumps(report, indent=2))
+            (out / "scenario.toml").write_text(scenario_to_toml(scenario))
+            (out / "scene.xml").write_text(built.spec.to_xml())
+            outputs.write_html(report)
     return report
 
 
@@ -124,13 +139,13 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     return report, result.log, meta
 
 
-def _settle_report(built: Scene, params: dict) -> dict:
+def _settle_report(built: Scene, params: dict, observer: TickObserver | None) -> dict:
     from knifegrip.sim.settle import hold_and_settle  # noqa: PLC0415
     from knifegrip.sim.wiring import wire  # noqa: PLC0415
 
     start = time.perf_counter()
     data = built.make_data()
-    settle = hold_and_settle(built, data, wire(built), duration=0.5)
+    settle = hold_and_settle(built, data, wire(built), duration=0.5, observer=observer)
     wall = time.perf_counter() - start
     below = float(built.model.body_subtreemass[built.model.body("ft_sensor").id])
     weight = below * float(np.linalg.norm(built.model.opt.gravity))

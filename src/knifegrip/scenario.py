@@ -31,9 +31,10 @@ from knifegrip.control.finger_controller import FingerGains
 from knifegrip.errors import InputError, ParameterError
 from knifegrip.geometry import KnifeSpec, handle_end, point_p0, resolve_knife
 from knifegrip.report.pivot_report import PivotLimits
+from knifegrip.report.render import DEFAULT_CAMERA
 from knifegrip.sim.contact import ContactSettings
 from knifegrip.sim.pivot_episode import PivotSettings, PivotTiming
-from knifegrip.sim.scene import BoardGeometry, SceneConfig
+from knifegrip.sim.scene import BoardGeometry, Camera, SceneConfig
 
 _TIMING, _FINGERS, _ARM = PivotTiming(), FingerGains(), ArmControllerConfig()
 _PIVOT, _LIMITS, _CONTACT = PivotSettings(), PivotLimits(), ContactSettings()
@@ -169,12 +170,19 @@ class LimitsScenario(_Section):
 
 
 class OutputsScenario(_Section):
-    """What a run writes besides report.json, timeseries.npz, scene.xml and scenario.toml."""
+    """What a run writes besides report.json, timeseries.npz, scene.xml and scenario.toml.
+
+    Only files: watching the run live (``knifegrip run --view``) is a choice of the person at
+    the terminal, not part of the scenario, so a rerun from a report never opens a window."""
 
     video: bool = False
-    camera: str = "side"
+    """episode.mp4, 30 fps of simulated time, H.264 (`knifegrip.report.video`)."""
+    camera: Camera = DEFAULT_CAMERA
+    """Camera of the video, the final picture and the viewer."""
     html: bool = True
+    """report.html and the picture of the final state it shows (final_grasp.png)."""
     plots: bool = True
+    """The PNG plots of the time series (phase 1)."""
 
 
 class Scenario(_Section):

@@ -9,6 +9,7 @@ contact: it starts in its resting pose K0 on the board (see `knifegrip.geometry.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 import mujoco
 import numpy as np
@@ -224,6 +225,11 @@ def _add_ft_sensor(spec: mujoco.MjSpec, flange: mujoco.MjsSite) -> mujoco.MjsSit
     return body.add_site(name=HAND_MOUNT_SITE, pos=[0, 0, FT_SENSOR_THICKNESS])
 
 
+Camera = Literal["hand", "side", "top", "front", "overview"]
+"""The scene's fixed cameras (all in the world body, so they watch and never touch anything)."""
+CAMERAS: tuple[str, ...] = get_args(Camera)
+
+
 def _add_cameras_and_light(spec: mujoco.MjSpec, config: SceneConfig) -> None:
     world = spec.worldbody
     bx, by = config.board.center_xy
@@ -234,6 +240,9 @@ def _add_cameras_and_light(spec: mujoco.MjSpec, config: SceneConfig) -> None:
     _look_at_camera(world, "top", eye=[bx + 1e-3, by, top + 0.9], target=[bx, by, top])
     _look_at_camera(world, "front", eye=[bx + 0.8, by - 0.2, top + 0.4], target=[bx, by, top + 0.08])
     _look_at_camera(world, "overview", eye=[bx + 1.2, by - 1.6, top + 0.9], target=[bx - 0.3, by, top + 0.2])
+    # Frames the pinch and the pivot: aimed a little above the knife's middle, toward the handle.
+    kx, ky = bx + config.knife_offset_m[0], by + config.knife_offset_m[1]
+    _look_at_camera(world, "hand", eye=[kx + 0.50, ky - 0.48, top + 0.40], target=[kx - 0.04, ky, top + 0.10])
 
 
 def _look_at_camera(body: mujoco.MjsBody, name: str, *, eye, target) -> None:
@@ -314,7 +323,9 @@ def compile_scene(config: SceneConfig) -> Scene:
 
 
 __all__ = [
+    "CAMERAS",
     "BoardGeometry",
+    "Camera",
     "KnifePlacement",
     "Scene",
     "SceneConfig",
