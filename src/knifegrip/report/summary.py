@@ -29,7 +29,8 @@ POSITIVE = "> 0"
 HEADLINES = (
     Headline("knife_motion_before_pivot_m", "knife motion before the pivot", 1e3, "mm", "knife_motion_before_pivot_m"),
     Headline("tip_slip_max_m", "point slip", 1e3, "mm", "tip_slip_m"),
-    Headline("f0_min_N", "f0 min until the handle meets the hand", 1.0, "N", POSITIVE),
+    Headline("f0_min_N", "f0 min until the handle meets the hand", 1.0, "N"),
+    Headline("board_contact_lost_s", "board support lost (f0 = 0)", 1e3, "ms", "contact_loss_s"),
     Headline("pinch_contact_lost_s", "pinch contact lost", 1e3, "ms", "contact_loss_s"),
     Headline("pivot_angle_error_deg", "pivot angle error from ψ", 1.0, "°", "pivot_angle_error_deg"),
     Headline("handle_palm_contact", "handle on the hand at the end", 1.0, ""),
