@@ -25,7 +25,7 @@ from scipy.optimize import minimize_scalar
 
 from knifegrip.errors import KnifegripError
 from knifegrip.geometry import KnifeSpec, Pinch, handle_end, pinch_at
-from knifegrip.sim.pivot_geometry import PivotGeometry, PivotGeometryChecker
+from knifegrip.sim.pivot_geometry import PSI_TOLERANCE, PivotGeometry, PivotGeometryChecker
 from knifegrip.sim.placement import PLACEMENT_JOINTS, Placement, PlacementSolver
 from knifegrip.sim.scene import Scene
 from knifegrip.sim.shadow_hand import FINGERTIPS
@@ -41,6 +41,11 @@ PSI_RANGE = (np.radians(25.0), np.radians(75.0))
 MIN_KNIFE_CLEARANCE = 0.005
 """Non-pinching hand links to the knife at the pinch [m] (findings: 1.9 mm touched under torsion)."""
 MIN_BOARD_CLEARANCE = 0.002
+MAX_PSI_SPREAD = np.radians(4.5)
+"""Largest pivot angle over which the handle may close the last PSI_TOLERANCE (2 mm) before its
+first touch, i.e. the approach must close at least 0.44 mm per degree: with the knife's pose
+known to ~1.3 mm during the pivot (creep, sway), a slower, grazing approach puts the real touch
+more than the allowed 3° from ψ (cleaver on the ring finger: 0.3 mm/°, touched 6.4° early)."""
 MIN_REACH = 0.003
 """Each of fingers 3-5 must be able to press this deep into the handle at ψ [m]."""
 BACKOFF = 0.012
@@ -173,6 +178,9 @@ def _problem(g: PivotGeometry) -> str:
         return "the handle never meets the hand while pivoting"
     if not PSI_RANGE[0] <= g.psi <= PSI_RANGE[1]:
         return f"the pivot stops at ψ = {np.degrees(g.psi):.1f}° on {g.stop_geom}, outside 25-75°"
+    if g.psi - g.psi_near > MAX_PSI_SPREAD:
+        return (f"the handle grazes {g.stop_geom} (within {1000 * PSI_TOLERANCE:.0f} mm from "
+                f"{np.degrees(g.psi_near):.1f}° to {np.degrees(g.psi):.1f}°): where it meets the hand is ill-defined")
     short = {f: m for f, m in g.reach_margin.items() if m < MIN_REACH}
     if short:
         return "fingers " + ", ".join(f"{f} ({1000 * m:.1f} mm)" for f, m in short.items()) + " cannot reach the handle at ψ"

@@ -33,6 +33,12 @@ PINCHING_GEOMS = ("rh_C_thdistal", "rh_C_ffdistal")
 
 WRAP_FINGERS = ("mf", "rf", "lf")
 
+PSI_TOLERANCE = 0.002
+"""Clearance at which the handle counts as meeting the hand for the expected ψ [m]: the knife's
+pose relative to the hand is known to 1-2 mm during the pivot (creep, sway), and a handle that
+grazes a link (cleaver on the ring finger: 2.2 mm at 46°, 1.0 mm at 50°, touching at 52°) meets
+it anywhere in that band."""
+
 
 @dataclass(frozen=True)
 class PivotGeometry:
@@ -40,6 +46,8 @@ class PivotGeometry:
 
     psi: float
     """Pivot angle at which the handle first meets the hand [rad] (NaN: not within PSI_MAX)."""
+    psi_near: float
+    """First pivot angle at which the handle is within `PSI_TOLERANCE` of a link [rad] (≤ psi)."""
     stop_geom: str
     """The hand geom it meets ('' if none)."""
     rotation_axis: np.ndarray
@@ -112,19 +120,22 @@ class PivotGeometryChecker:
         butt_w = knife_pos + knife_rot @ butt
         if np.cross(axis, butt_w - p1)[2] < 0:  # turn so that the butt rises
             axis = -axis
-        psi, stop = np.nan, ""
+        psi, psi_near, stop = np.nan, np.nan, ""
         for angle in np.arange(PIVOT_STEP, PSI_MAX + 1e-12, PIVOT_STEP):
             pos, rot = _turned(knife_pos, knife_rot, p1, axis, angle)
             self._set(qpos, pos, rot)
-            hits = [g for g in self._obstacles if self._distance(g, self._handle) <= 0.0]
-            if hits:
-                psi, stop = float(angle), self.model.geom(hits[0]).name
+            gaps = [(self._distance(g, self._handle), g) for g in self._obstacles]
+            nearest, geom = min(gaps)
+            if np.isnan(psi_near) and nearest <= PSI_TOLERANCE:
+                psi_near = float(angle)
+            if nearest <= 0.0:
+                psi, stop = float(angle), self.model.geom(geom).name
                 break
         reach = {}
         if np.isfinite(psi):
             pos, rot = _turned(knife_pos, knife_rot, p1, axis, psi)
             reach = {f: self._reach(qpos, pos, rot, f) for f in WRAP_FINGERS}
-        return PivotGeometry(psi=psi, stop_geom=stop, rotation_axis=axis, start_clearance=clearance, reach_margin=reach)
+        return PivotGeometry(psi=psi, psi_near=psi_near, stop_geom=stop, rotation_axis=axis, start_clearance=clearance, reach_margin=reach)
 
     def _reach(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray, finger: str) -> float:
         """Deepest penetration into the handle over a grid of the finger's flexion [m]."""
@@ -152,4 +163,4 @@ def _turned(pos: np.ndarray, rot: np.ndarray, point: np.ndarray, axis: np.ndarra
     return point + turn @ (pos - point), turn @ rot
 
 
-__all__ = ["PivotGeometry", "PivotGeometryChecker", "PINCHING_GEOMS", "PIVOT_STEP", "PSI_MAX"]
+__all__ = ["PivotGeometry", "PivotGeometryChecker", "PINCHING_GEOMS", "PIVOT_STEP", "PSI_MAX", "PSI_TOLERANCE"]
