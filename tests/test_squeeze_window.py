@@ -124,6 +124,18 @@ def test_window_widens_as_mu_grows(chef):
 # --------------------------------------------------------------------------- the chef knife
 
 
+def test_board_bound_is_a_torque_limit(chef):
+    """eta F_max_f0 is one number for every eta and mu: the paper's 2 eta F < tau_g is a limit
+    on the torsion moment, and the board margin does not depend on eta or mu either. The
+    simulated upper bounds of docs/window_validation.md are read as a margin on this bound."""
+    windows = [window(chef, mu, eta) for mu in (0.5, 2.0) for eta in (0.001, 0.02, 0.1)]
+    torque = windows[0].f_max_f0 * 0.001
+    assert torque > 0.0
+    for w, eta in zip(windows, (0.001, 0.02, 0.1) * 2):
+        assert w.f_max_f0 * eta == pytest.approx(torque, rel=1e-12)
+        assert w.f0_margin == windows[0].f0_margin and w.t_f0 == windows[0].t_f0
+
+
 def test_chef_window_at_small_torsion_agrees_with_the_experiment(chef):
     """Sanity check against an independent experiment (pivot_findings.md, MuJoCo, mu = 1,
     eta = 0.005, a 0.176 kg chef-like knife): it pivoted for F = 3-12 N and f0 reached 0 at
