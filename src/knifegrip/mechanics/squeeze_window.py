@@ -163,10 +163,12 @@ class SqueezeWindow:
 # --------------------------------------------------------------------------- path and lines
 
 
-def pivot_path_samples(path: PivotPath, t: ArrayLike, *, inertia: ArrayLike) -> PathSamples:
+def pivot_path_samples(path: PivotPath, t: ArrayLike, *, inertia: ArrayLike,
+                       normals: tuple[ArrayLike, ArrayLike] | None = None) -> PathSamples:
     """The pivot path as the samples the solver of (3) takes, at times ``t`` in [0, duration].
 
-    r_i = p_i - c, n1 = (p2 - p1)/|p2 - p1| = -n2, Q = R I R^T. The relative spin about n2 is 0
+    r_i = p_i - c, n_i = R n_i,k with the handle's inward normals ``normals`` (knife frame), or
+    n1 = (p2 - p1)/|p2 - p1| = -n2 along the pinch line without them, Q = R I R^T. The relative spin about n2 is 0
     before t1 (the hand turns with the knife, II-F) and omega . n2 from t1 on (the hand only
     translates). At the rest ends of K1 -> K2 it takes the segment's sign, with the smallest
     float as magnitude: the contacts are at their torsional limit as soon as the turn starts.
@@ -175,6 +177,8 @@ def pivot_path_samples(path: PivotPath, t: ArrayLike, *, inertia: ArrayLike) -> 
         path: the planned pivot.
         t: sample times [s], shape (N,).
         inertia: inertia about c in the knife frame [kg m^2], shape (3, 3).
+        normals: the handle's inward unit normals at p1 and p2 in the knife frame, shape (3,)
+            each; on an elliptic handle they lean off the pinch line, which loads one pad more.
 
     Raises:
         ParameterError: times not 1-D or outside [0, duration], or inertia not a finite 3x3.
@@ -196,13 +200,21 @@ def pivot_path_samples(path: PivotPath, t: ArrayLike, *, inertia: ArrayLike) -> 
     mid = path.sample_many([path.t1 + 0.5 * path.t12])
     sign = math.copysign(1.0, float(mid.omega[0] @ (mid.p1 - mid.p2)[0]))
     spin = np.where(spin == 0.0, sign * np.finfo(float).tiny, spin)
+    if normals is None:
+        n1, n2 = -u, u
+    else:
+        n1_k, n2_k = (np.asarray(n, dtype=float) for n in normals)
+        if n1_k.shape != (3,) or n2_k.shape != (3,) or not (np.all(np.isfinite(n1_k)) and np.all(np.isfinite(n2_k))):
+            raise ParameterError("normals must be two finite 3-vectors.")
+        n1 = s.R @ (n1_k / np.linalg.norm(n1_k))
+        n2 = s.R @ (n2_k / np.linalg.norm(n2_k))
     return PathSamples(
         t=times,
         r0=s.p0 - s.c,
         r1=s.p1 - s.c,
         r2=s.p2 - s.c,
-        n1=-u,
-        n2=u,
+        n1=n1,
+        n2=n2,
         Q=s.R @ body_inertia @ np.transpose(s.R, (0, 2, 1)),
         omega=s.omega,
         omega_dot=s.omega_dot,
@@ -434,6 +446,7 @@ def squeeze_window(
     creep_gain: float = DEFAULT_CREEP_GAIN,
     f0_margin: float | None = None,
     samples: int = 200,
+    normals: tuple[ArrayLike, ArrayLike] | None = None,
 ) -> SqueezeWindow:
     """The squeeze window of a pivot: the per-finger normal forces valid at every sample.
 
@@ -446,6 +459,8 @@ def squeeze_window(
         f0_margin: least board force [N], >= 0. None means F0_MARGIN_FRACTION of the smallest
             quasi-static f0 at zero squeeze over K1 -> K2.
         samples: samples per phase, >= 3.
+        normals: the handle's inward normals at p1, p2 in the knife frame (see
+            `pivot_path_samples`); None: along the pinch line.
 
     Returns:
         The window. An empty window is a result, not an error.
@@ -461,8 +476,8 @@ def squeeze_window(
     _check_samples(samples)
 
     t_approach, t_pivot = _phase_times(path, samples)
-    pivot_samples = pivot_path_samples(path, t_pivot, inertia=inertia)
-    approach = squeeze_lines(params, pivot_path_samples(path, t_approach, inertia=inertia))
+    pivot_samples = pivot_path_samples(path, t_pivot, inertia=inertia, normals=normals)
+    approach = squeeze_lines(params, pivot_path_samples(path, t_approach, inertia=inertia, normals=normals))
     pivot = squeeze_lines(params, pivot_samples)
     if f0_margin is None:
         # Quasi-statically f0(F = 0) = tau_g / L0, whatever eta is.

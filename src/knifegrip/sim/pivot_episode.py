@@ -296,7 +296,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 p0 = path.sample(0.0).p0.copy()
                 R1 = path.sample(path.t1).R.copy()
                 x_w = path.world_frame.rotation[:, 0].copy()
-                sw = squeeze_window(params, path, inertia=mp.inertia, edge_margin=_edge_margin(spec, plan.pinch))
+                sw = squeeze_window(params, path, inertia=mp.inertia, edge_margin=_edge_margin(spec, plan.pinch),
+                                    normals=(n1_k, n2_k))
                 window_model = sw
                 window = (sw.f_min, sw.f_max)
                 if settings.squeeze is not None:
