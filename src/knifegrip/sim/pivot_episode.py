@@ -255,6 +255,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     phase_start = 0.0
     held_k = np.zeros((2, 3))  # the knife's material points under thumb and index (knife frame)
     err_sum = np.zeros((2, 3))
+    target: PoseTarget | None = None  # the palm's last pivot target (exposed for phase 2)
 
     def begin(name: str, t: float) -> None:
         nonlocal k_phase, phase_start
@@ -473,7 +474,10 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
         knife_motion_before_pivot_m=float(knife_motion), psi=float(psi), p0=p0,
         wall_s=_time.perf_counter() - wall0, sim_s=float(data.time), warnings=warnings,
         extra={"window": window_model, "psi_geometry": float(plan.geometry.psi) if plan else np.nan,
-               "stopped_at_touch_s": stop_at},
+               "stopped_at_touch_s": stop_at,
+               # the live end state, for an episode that continues (phase 2): read, never rerun
+               "state": {"data": data, "wiring": wiring, "pinch": pinch_ctrl, "arm": arm_ctrl,
+                         "command": cmd, "palm_target": target, "truth": truth}},
     )
 
 

@@ -1,0 +1,97 @@
+"""Metrics of phase 2 from its ground-truth log (`GraspLog`)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from knifegrip.geometry import handle_end
+
+CONTACT_N = 0.01
+"""A hand link touches the knife when its normal force exceeds this [N]."""
+
+
+def _angle_deg(R: np.ndarray) -> float:
+    return float(np.degrees(np.linalg.norm(Rotation.from_matrix(R).as_rotvec())))
+
+
+def _motion_vs_board(log, rows: np.ndarray, probes: np.ndarray) -> tuple[float, float]:
+    """Largest displacement of the probes [m] and rotation [deg] of the knife over `rows`,
+    relative to the first row (the board is fixed in the world)."""
+    if not len(rows):
+        return 0.0, 0.0
+    i0 = rows[0]
+    start = log.knife_pos[i0] + probes @ log.knife_rot[i0].T
+    moved = max(float(np.max(np.linalg.norm(log.knife_pos[i] + probes @ log.knife_rot[i].T - start, axis=1))) for i in rows)
+    turned = max(_angle_deg(log.knife_rot[i] @ log.knife_rot[i0].T) for i in rows[:: max(1, len(rows) // 200)])
+    return moved, turned
+
+
+def _in_palm(log, i: int) -> tuple[np.ndarray, np.ndarray]:
+    R = log.palm_rot[i]
+    return R.T @ (log.knife_pos[i] - log.palm_pos[i]), R.T @ log.knife_rot[i]
+
+
+def _drift_vs_palm(log, rows: np.ndarray) -> tuple[float, float]:
+    if not len(rows):
+        return 0.0, 0.0
+    p0, R0 = _in_palm(log, rows[0])
+    moved = turned = 0.0
+    for i in rows[:: max(1, len(rows) // 400)]:
+        p, R = _in_palm(log, i)
+        moved, turned = max(moved, float(np.linalg.norm(p - p0))), max(turned, _angle_deg(R @ R0.T))
+    return moved, turned
+
+
+def links_touching(ep, row: int) -> list[str]:
+    return [ep.names[k] for k in np.flatnonzero(ep.log.link_force[row] > CONTACT_N)]
+
+
+def grasp_metrics(ep, board_ref) -> dict:
+    log = ep.log
+    probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
+    out: dict = {}
+    # stillness relative to the board: wrap and release (the cage turns the knife with the hand
+    # about its point on purpose: there the point's slip on the board is what must stay small)
+    still_rows = np.concatenate([log.rows("wrap"), log.rows("release")])
+    worst_m = worst_deg = 0.0
+    for name in ("wrap", "release"):
+        m, d = _motion_vs_board(log, log.rows(name), probes)
+        out[f"{name}_knife_motion_m"], out[f"{name}_knife_motion_deg"] = m, d
+        worst_m, worst_deg = max(worst_m, m), max(worst_deg, d)
+    cage = log.rows("cage")
+    if len(cage):
+        out["cage_point_slip_m"] = float(np.max(np.linalg.norm(log.tip[cage] - log.tip[cage[0]], axis=1)))
+        out["cage_knife_vs_palm_m"], out["cage_knife_vs_palm_deg"] = _drift_vs_palm(log, cage)
+        out["cage"] = getattr(ep, "cage", None)
+    out["phase2_knife_motion_m"], out["phase2_knife_motion_deg"] = worst_m, worst_deg
+    del still_rows
+    wrap = log.rows("wrap")
+    if len(wrap):
+        out["wrap_links"] = links_touching(ep, wrap[-1])
+    for name in ("lift", "present", "hold_present"):
+        rows = log.rows(name)
+        if len(rows):
+            out[f"{name}_drift_m"], out[f"{name}_drift_deg"] = _drift_vs_palm(log, rows)
+    lift = log.rows("lift")
+    if len(lift):
+        out["lift_height_m"] = float(log.board_gap[lift[-1]])
+    hold = log.rows("hold_present")
+    if len(hold):
+        out["hold_drift_m"], out["hold_drift_deg"] = out["hold_present_drift_m"], out["hold_present_drift_deg"]
+        out["power_grasp_links"] = links_touching(ep, hold[-1])
+        out["hold_link_force_N"] = {ep.names[k]: float(log.link_force[hold[-1], k])
+                                    for k in np.flatnonzero(log.link_force[hold[-1]] > CONTACT_N)}
+        out["min_board_gap_m"] = float(log.board_gap[hold].min())
+    if hasattr(ep, "present_error"):
+        out["present_pose_error_deg"] = max(ep.present_error.values())
+        out["present_pose_errors_deg"] = ep.present_error
+    if log.n:
+        out["fingers_touching_at_end"] = sorted({n[5:7] for n in links_touching(ep, log.n - 1) if n[5:7] in
+                                                 ("th", "ff", "mf", "rf", "lf")} | ({"palm"} if any(
+                                                     "palm" in n for n in links_touching(ep, log.n - 1)) else set()))
+        out["saturated_fraction"] = float(np.mean(log.saturated[: log.n]))
+    return out
+
+
+__all__ = ["CONTACT_N", "grasp_metrics", "links_touching"]

@@ -1,0 +1,481 @@
+"""Phase 2 (paper III, and beyond), continuing the live end state of phase 1.
+
+    wrap → cage → release → [reorient → enclose] → lift → present → hold_present
+
+* wrap (III-A): fingers 3-5 close joint by joint, each joint stopping on a tactile touch of a
+  descendant link, its limit or a block (`knifegrip.control.wrap`); thumb and index keep
+  the pivot's last command (thumb normal force, index position), carried with the palm.
+* cage (III-B): the palm turns about the horizontal axis through the knife's point p0 that
+  lowers the palm's centre, until tan ξ < μ with a margin (ξ: angle of p_h − p0 to the board).
+* release (III-C): thumb and index open under joint PD while palm and fingers 3-5 hold. If the
+  knife slides or turns more than `drop_m` / `drop_deg` relative to the palm, or leaves the
+  hand, the paper's route has failed; the episode then restores the state saved at the end of
+  the cage (simulation and controllers) and continues on the fallback route (pinch and wrap
+  kept, no release), labelled as such. reorient/enclose (t5 → t6) run only if release held.
+* lift: the palm rises `lift_height`; present: it turns about the knife's centre of mass until
+  the blade plane is vertical, edge down, spine horizontal; hold_present: `hold` s still.
+
+Every phase has a completion condition and a timeout; one that cannot complete ends the
+episode with its reason. Controllers read `Reading`s only; the log is ground truth.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import mujoco
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from knifegrip.control.finger_controller import FingerCommand
+from knifegrip.control.sensing import Reading
+from knifegrip.control.wrap import WrapCloser, WrapJoint, WrapSettings
+from knifegrip.geometry import mass_properties, point_p0
+from knifegrip.sim.grasp_log import GraspLog
+from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
+from knifegrip.sim.poses import TurnAbout, still
+from knifegrip.sim.scene import Scene
+from knifegrip.sim.shadow_hand import HAND_JOINTS
+
+PHASES2 = ("wrap", "cage", "release", "reorient", "enclose", "lift", "present", "hold_present")
+WRAP_FINGERS = ("mf", "rf", "lf")
+_LINKS = {"mf": ("proximal", "middle", "distal"), "rf": ("proximal", "middle", "distal"),
+          "lf": ("proximal", "middle", "distal")}
+
+
+@dataclass(frozen=True)
+class GraspSettings:
+    """What phase 2 depends on besides the end state of phase 1."""
+
+    wrap: WrapSettings = field(default_factory=WrapSettings)
+    wrap_timeout: float = 5.0
+    """[s]"""
+    cage_margin_deg: float = 5.0
+    """ξ is brought this far below atan μ [deg]."""
+    cage_duration: float = 1.5
+    dwell: float = 0.3
+    """Stillness after each arm move before its completion is judged [s]."""
+    try_release: bool = True
+    """Try the paper's release of thumb and index (III-C) before falling back."""
+    release_duration: float = 0.6
+    release_check: float = 0.5
+    """Time after the release the knife must stay in the hand [s]."""
+    lift_height: float = 0.13
+    """[m]"""
+    lift_duration: float = 2.0
+    present_duration: float = 2.5
+    hold: float = 2.0
+    drop_m: float = 0.01
+    drop_deg: float = 10.0
+    """Knife motion relative to the palm that counts as lost (release, lift, present, hold)."""
+    min_clearance: float = 0.10
+    """Lowest knife point above the board at the end of the lift [m]."""
+
+
+@dataclass
+class GraspRun:
+    success: bool
+    reason: str
+    grasp_type: str
+    """"power", "fallback pinch-wrap" or "none"."""
+    phases: list[PhaseRecord]
+    log: GraspLog
+    metrics: dict
+    release_attempt: dict | None
+    episode: _Episode | None = None
+    """The live episode after the hold (for the disturbance test), None if it failed before."""
+
+
+def _rotation_deg(R: np.ndarray) -> float:
+    return float(np.degrees(np.linalg.norm(Rotation.from_matrix(R).as_rotvec())))
+
+
+class _Episode:
+    """The running simulation with phase-1's controllers; one `tick` = one 2 ms control step."""
+
+    def __init__(self, scene: Scene, pivot: PivotRun, settings: GraspSettings, observer: TickObserver | None) -> None:
+        state = pivot.extra["state"]
+        self.scene, self.settings, self.observer = scene, settings, observer
+        self.model = scene.model
+        self.data: mujoco.MjData = state["data"]
+        self.wiring = state["wiring"]
+        self.pinch = state["pinch"]
+        self.arm = state["arm"]
+        self.plan = pivot.plan
+        self.sensors, self.robot = self.wiring.sensors, self.wiring.robot
+        self.tick_offset = pivot.log.n
+        spec = scene.config.knife
+        self.point_k = point_p0(spec)
+        self.com_k = mass_properties(spec).com
+        self.mu = scene.config.contact.mu
+        m = self.model
+        self.palm_id = m.body("rh_palm").id
+        self.names = [m.geom(int(g)).name for g in self.sensors.layout.tactile_geoms]
+        slot = {n: k for k, n in enumerate(self.names)}
+        self.slot = slot
+        self.th_slot, self.ff_slot = slot["rh_C_thdistal"], slot["rh_C_ffdistal"]
+        self.board = m.geom("board_surface").id
+        self.knife_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == scene.knife_body_id]
+        self.log = GraspLog(int(30.0 / m.opt.timestep), len(self.names), PHASES2)
+        self.phases: list[PhaseRecord] = []
+        self._fromto = np.zeros(6)
+        col = {j: k for k, j in enumerate(HAND_JOINTS)}
+        self.col = col
+        # the pinch command, frozen at the end of the pivot, in the palm frame
+        cmd: FingerCommand = state["command"]
+        target = state["palm_target"]
+        self.palm_target = still(target.position, target.rotation)
+        reading = self.read()
+        p, R = self.palm_target.position, self.palm_target.rotation
+        self._cmd_palm = {
+            "thumb_point": R.T @ (cmd.thumb_point - p), "index_point": R.T @ (cmd.index_point - p),
+            "thumb_normal": R.T @ cmd.thumb_normal, "thumb_ff": R.T @ cmd.thumb_feedforward,
+            "index_ff": R.T @ cmd.index_feedforward, "force": cmd.thumb_force,
+        }
+        self.hand_mode = "pinch"  # or "joints"
+        self.joint_ref = reading.hand_q.copy()
+        self.joint_gains = (2.0, 0.05)
+
+    # -- sensing and kinematics (sensed state, the controllers' view) ----------------------
+    def read(self) -> Reading:
+        reading = self.sensors.read(self.data)
+        self.robot.update(reading)
+        self.reading = reading
+        return reading
+
+    def palm_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        d = self.robot.data
+        return d.xpos[self.palm_id].copy(), d.xmat[self.palm_id].reshape(3, 3).copy()
+
+    def knife_point(self, reading: Reading) -> np.ndarray:
+        return reading.knife_pos + reading.knife_rot @ self.point_k
+
+    def xi(self) -> float:
+        """Angle of p_h − p0 to the board [rad] (p_h: palm centre of mass)."""
+        d = self.robot.data.xipos[self.palm_id] - self.knife_point(self.reading)
+        return float(np.arctan2(d[2], np.hypot(d[0], d[1])))
+
+    def knife_in_palm(self) -> tuple[np.ndarray, np.ndarray]:
+        p, R = self.palm_pose()
+        r = self.reading
+        return R.T @ (r.knife_pos - p), R.T @ r.knife_rot
+
+    # -- control ----------------------------------------------------------------------------
+    def pinch_command(self, target) -> FingerCommand:
+        """The frozen pinch command carried rigidly with the palm's target pose (and twist): the
+        fingertips follow where the arm is told to put the palm, not its sensed wobble."""
+        p, R = target.position, target.rotation
+        c = self._cmd_palm
+        pts = [p + R @ c["thumb_point"], p + R @ c["index_point"]]
+        vel = [target.linear_velocity + np.cross(target.angular_velocity, x - p) for x in pts]
+        force = c["force"]
+        return FingerCommand(pts[0], pts[1], R @ c["thumb_normal"], force, R @ c["thumb_ff"], R @ c["index_ff"],
+                             vel[0], vel[1])
+
+    def hand_torques(self, reading: Reading, target) -> np.ndarray:
+        if self.hand_mode == "pinch":
+            return self.pinch.joint_torques(reading, self.pinch_command(target), robot_updated=True)
+        lay = self.robot.layout
+        kp, kd = self.joint_gains
+        tau = self.robot.bias()[lay.index.hand_dof] + kp * (self.joint_ref - reading.hand_q) - kd * reading.hand_qd
+        w = [self.col["rh_WRJ2"], self.col["rh_WRJ1"]]
+        tau[w] += 28.0 * (self.joint_ref[w] - reading.hand_q[w]) - 0.45 * reading.hand_qd[w]
+        return tau
+
+    def set_refs(self, refs: dict[int, float]) -> None:
+        for c, v in refs.items():
+            self.pinch.hold_ref[c] = v
+            self.joint_ref[c] = v
+
+    # -- one tick --------------------------------------------------------------------------
+    def tick(self, phase: str, arm_target) -> None:
+        reading = self.reading
+        arm_tau = self.arm.joint_torques(reading, arm_target)
+        hand_tau = self.hand_torques(reading, arm_target)
+        ctrl, sat = self.wiring.actuators.ctrl(arm_tau, hand_tau)
+        self.data.ctrl[:] = ctrl
+        log, k = self.log, self.log.n
+        if k >= len(log.t):
+            log.grow(len(log.t))
+        log.t[k] = reading.time
+        log.phase[k] = PHASES2.index(phase)
+        log.knife_pos[k], log.knife_rot[k] = reading.knife_pos, reading.knife_rot
+        log.palm_pos[k], log.palm_rot[k] = self.palm_pose()
+        log.tip[k] = self.knife_point(reading)
+        log.link_force[k] = reading.tactile_normal_force
+        log.board_gap[k] = self.board_gap()
+        log.thumb_normal[k] = reading.tactile_normal_force[self.th_slot]
+        log.saturated[k] = bool(sat.any())
+        log.n = k + 1
+        if self.observer is not None:
+            self.observer(self.data, phase, log, k)
+        mujoco.mj_step(self.model, self.data)
+        self.read()
+
+    def board_gap(self) -> float:
+        return min(float(mujoco.mj_geomDistance(self.model, self.data, self.board, g, 0.5, self._fromto))
+                   for g in self.knife_geoms)
+
+    # -- phases --------------------------------------------------------------------------------
+    def run_phase(self, name: str, target: Callable[[float], object], done: Callable[[], str | None],
+                  timeout: float, check: Callable[[], str] = lambda: "") -> bool:
+        """Tick until `done()` returns a note (success) or `check()` a failure or `timeout` [s]."""
+        t0 = float(self.data.time)
+        rec = PhaseRecord(name=name, t_start=t0, t_end=t0)
+        self.phases.append(rec)
+        while True:
+            note = done()
+            if note is not None:
+                rec.t_end, rec.reason = float(self.data.time), note
+                return True
+            problem = check()
+            if not problem and self.data.time - t0 > timeout:
+                problem = f"{name} did not complete within {timeout:.1f} s"
+            if problem:
+                rec.t_end, rec.success, rec.reason = float(self.data.time), False, problem
+                return False
+            self.tick(name, target(float(self.data.time)))
+
+    # -- state save / restore (simulation and controllers) ------------------------------------
+    def snapshot(self) -> tuple:
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        state = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, state, spec)
+        ctrl_state = [_attrs(o) for o in (self.pinch, self.arm)]
+        mine = (self.palm_target, self.hand_mode, self.joint_ref.copy(), self.pinch.hold_ref.copy())
+        return state, ctrl_state, mine
+
+    def restore(self, snap: tuple) -> None:
+        state, ctrl_state, mine = snap
+        mujoco.mj_setState(self.model, self.data, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_forward(self.model, self.data)
+        for o, saved in zip((self.pinch, self.arm), ctrl_state):
+            _set_attrs(o, saved)
+        self.palm_target, self.hand_mode, ref, hold = mine
+        self.joint_ref[:] = ref
+        self.pinch.hold_ref[:] = hold
+        self.read()
+
+
+def _attrs(obj) -> dict:
+    """The controller's mutable numeric state (arrays copied, scalars kept)."""
+    return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in vars(obj).items()
+            if isinstance(v, (np.ndarray, float, int, type(None))) or k == "gains"}
+
+
+def _set_attrs(obj, saved: dict) -> None:
+    for k, v in saved.items():
+        cur = getattr(obj, k)
+        if isinstance(cur, np.ndarray) and isinstance(v, np.ndarray) and cur.shape == v.shape:
+            cur[...] = v
+        else:
+            setattr(obj, k, v.copy() if isinstance(v, np.ndarray) else v)
+
+
+def wrap_joints(ep: _Episode) -> dict[str, list[WrapJoint]]:
+    """Fingers 3-5: J3 then J2 (J1 follows); the little finger's metacarpal J5 last."""
+    m = ep.model
+    fingers: dict[str, list[WrapJoint]] = {}
+    for f in WRAP_FINGERS:
+        F = f.upper()
+        links = [ep.slot[f"rh_C_{f}{n}"] for n in _LINKS[f]]
+        j3, j2 = m.joint(f"rh_{F}J3"), m.joint(f"rh_{F}J2")
+        joints = [WrapJoint(ep.col[f"rh_{F}J3"], None, float(j3.range[1]), tuple(links)),
+                  WrapJoint(ep.col[f"rh_{F}J2"], ep.col[f"rh_{F}J1"], float(j2.range[1]), tuple(links[1:]))]
+        if f == "lf":
+            j5 = m.joint("rh_LFJ5")
+            joints.append(WrapJoint(ep.col["rh_LFJ5"], None, float(j5.range[1]),
+                                    (ep.slot["rh_C_lfmetacarpal"], *links)))
+        fingers[f] = joints
+    return fingers
+
+
+def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = GraspSettings(),
+                    observer: TickObserver | None = None) -> GraspRun:
+    """Continue a successful phase-1 run (its live state in `pivot.extra["state"]`)."""
+    ep = _Episode(scene, pivot, settings, observer)
+    s = settings
+    hold_target = lambda t: ep.palm_target  # noqa: E731
+    board_ref = (ep.reading.knife_pos.copy(), ep.reading.knife_rot.copy())
+
+    def fail(reason: str) -> GraspRun:
+        return GraspRun(False, reason, "none", ep.phases, ep.log, _metrics(ep, board_ref), None)
+
+    def on_board() -> str:
+        r = ep.reading
+        if ep.knife_point(r)[2] - pivot.p0[2] > 0.03:
+            return "the knife's point lifted more than 30 mm off the board"
+        if r.tactile_normal_force.sum() <= 0.0 and ep.log.n > 50 and not ep.log.link_force[ep.log.n - 50:].any():
+            return "the knife left the hand"
+        return ""
+
+    # wrap (III-A)
+    closer = WrapCloser(wrap_joints(ep), ep.reading.hand_q, s.wrap)
+    settle_until = [None]
+
+    def wrapped() -> str | None:
+        ep.set_refs(closer.update(ep.reading))
+        if closer.done and settle_until[0] is None:
+            settle_until[0] = ep.data.time + s.dwell
+        if settle_until[0] is not None and ep.data.time >= settle_until[0] - 1e-9:
+            return "; ".join(f"{f}: {'/'.join(r)}" for f, r in closer.stop_reason.items())
+        return None
+
+    if not ep.run_phase("wrap", hold_target, wrapped, s.wrap_timeout, on_board):
+        return fail(ep.phases[-1].reason)
+
+    # cage (III-B)
+    xi0 = ep.xi()
+    goal = np.arctan(ep.mu) - np.radians(s.cage_margin_deg)
+    p0 = ep.knife_point(ep.reading)
+    d = ep.robot.data.xipos[ep.palm_id] - p0
+    axis = np.cross([0.0, 0.0, 1.0], d)
+    axis /= np.linalg.norm(axis)
+    turn = max(xi0 - goal, 0.0)
+    start = ep.palm_target
+    move = TurnAbout(p0, start.position, start.rotation, axis * turn, np.zeros(3), s.cage_duration, float(ep.data.time))
+    ep.cage = {"xi_start_deg": float(np.degrees(xi0)), "turn_deg": float(np.degrees(turn)),
+               "axis": axis.tolist(), "atan_mu_deg": float(np.degrees(np.arctan(ep.mu)))}
+
+    def caged() -> str | None:
+        if ep.data.time < move.end_time + s.dwell - 1e-9:
+            return None
+        xi = ep.xi()
+        ep.cage["xi_end_deg"] = float(np.degrees(xi))
+        return f"tan ξ = {np.tan(xi):.2f} < μ = {ep.mu:g} (ξ {np.degrees(xi0):.1f}° → {np.degrees(xi):.1f}°)" if np.tan(xi) < ep.mu else None
+
+    if not ep.run_phase("cage", move, caged, s.cage_duration + s.dwell + 1.0, on_board):
+        return fail(ep.phases[-1].reason)
+    ep.palm_target = move(move.end_time)
+    ep.palm_target = still(ep.palm_target.position, ep.palm_target.rotation)
+
+    # release (III-C), tried from a saved state
+    attempt = None
+    grasp_type = "fallback pinch-wrap"
+    if s.try_release:
+        snap = ep.snapshot()
+        attempt = _try_release(ep, hold_target)
+        if attempt["held"]:
+            ep.phases[-1].reason += "; reorient and enclose (III-C, t5 → t6) are not implemented"
+            ep.phases[-1].success = False
+            return GraspRun(False, "the release held but reorient/enclose are not implemented", "none",
+                            ep.phases, ep.log, _metrics(ep, board_ref), attempt)
+        ep.restore(snap)
+        ep.phases[-1].reason += f"; restored the caged state at t = {ep.data.time:.3f} s, fallback: pinch and wrap kept"
+
+    # lift
+    palm_ref = ep.knife_in_palm()
+
+    def held() -> str:
+        pos, rot = ep.knife_in_palm()
+        moved, turned = np.linalg.norm(pos - palm_ref[0]), _rotation_deg(rot @ palm_ref[1].T)
+        if moved > s.drop_m or turned > s.drop_deg:
+            return f"the knife moved {1000 * moved:.0f} mm / {turned:.0f}° relative to the palm"
+        return ""
+
+    start = ep.palm_target
+    lift = TurnAbout(start.position, start.position, start.rotation, np.zeros(3), np.array([0.0, 0.0, s.lift_height]),
+                     s.lift_duration, float(ep.data.time))
+
+    def lifted() -> str | None:
+        if ep.data.time < lift.end_time + s.dwell - 1e-9:
+            return None
+        gap = ep.board_gap()
+        return f"lowest knife point {1000 * gap:.0f} mm above the board" if gap >= s.min_clearance else None
+
+    if not ep.run_phase("lift", lift, lifted, s.lift_duration + s.dwell + 0.5, held):
+        return fail(ep.phases[-1].reason)
+
+    # present: blade plane vertical, edge down, spine horizontal
+    r = ep.reading
+    x = r.knife_rot[:, 0].copy()
+    x[2] = 0.0
+    x /= np.linalg.norm(x)
+    goal_rot = np.column_stack([x, [0.0, 0.0, 1.0], np.cross(x, [0.0, 0.0, 1.0])])
+    rotvec = Rotation.from_matrix(goal_rot @ r.knife_rot.T).as_rotvec()
+    com = r.knife_pos + r.knife_rot @ ep.com_k
+    start = lift(lift.end_time)
+    present = TurnAbout(com, start.position, start.rotation, rotvec, np.zeros(3), s.present_duration, float(ep.data.time))
+
+    def presented() -> str | None:
+        if ep.data.time < present.end_time + s.dwell - 1e-9:
+            return None
+        err = pose_error_deg(ep.reading.knife_rot)
+        ep.present_error = err
+        return f"pose error {max(err.values()):.1f}° (limit 10°)" if max(err.values()) <= 10.0 else None
+
+    if not ep.run_phase("present", present, presented, s.present_duration + s.dwell + 0.5, held):
+        return fail(ep.phases[-1].reason)
+    end = present(present.end_time)
+    ep.palm_target = still(end.position, end.rotation)
+
+    # hold
+    t_hold = float(ep.data.time)
+    ep.hold_start = ep.knife_in_palm()
+    ok = ep.run_phase("hold_present", hold_target, lambda: "held" if ep.data.time >= t_hold + s.hold - 1e-9 else None,
+                      s.hold + 0.5, held)
+    if not ok:
+        return fail(ep.phases[-1].reason)
+    return GraspRun(True, "", grasp_type, ep.phases, ep.log, _metrics(ep, board_ref), attempt, ep)
+
+
+def pose_error_deg(R: np.ndarray) -> dict[str, float]:
+    """Cutting-ready pose errors [deg]: blade plane vertical (knife z horizontal), edge down
+    (knife y up), spine horizontal (knife x horizontal)."""
+    z = np.array([0.0, 0.0, 1.0])
+    return {"blade_plane_tilt": float(np.degrees(np.arcsin(min(1.0, abs(R[:, 2] @ z))))),
+            "edge_down": float(np.degrees(np.arccos(np.clip(R[:, 1] @ z, -1.0, 1.0)))),
+            "spine_slope": float(np.degrees(np.arcsin(min(1.0, abs(R[:, 0] @ z)))))}
+
+
+def _try_release(ep: _Episode, hold_target) -> dict:
+    """Open thumb and index (joint PD toward the pre-grasp posture) and watch the knife."""
+    s = ep.settings
+    r = ep.reading
+    ep.joint_ref[:] = ep.pinch.hold_ref
+    q0 = r.hand_q.copy()
+    ep.joint_ref[:] = np.where(np.isin(np.arange(len(q0)), _columns(ep, ("th", "ff"))), q0, ep.joint_ref)
+    q_open = ep.plan.pregrasp.hand_q()
+    cols = _columns(ep, ("th", "ff"))
+    ep.hand_mode = "joints"
+    t0 = float(ep.data.time)
+    palm_ref = ep.knife_in_palm()
+    worst = [0.0, 0.0]
+
+    def released() -> str | None:
+        a = min((ep.data.time - t0) / s.release_duration, 1.0)
+        ep.joint_ref[cols] = q0[cols] + a * (q_open[cols] - q0[cols])
+        pos, rot = ep.knife_in_palm()
+        worst[0] = max(worst[0], float(np.linalg.norm(pos - palm_ref[0])))
+        worst[1] = max(worst[1], _rotation_deg(rot @ palm_ref[1].T))
+        if ep.data.time >= t0 + s.release_duration + s.release_check - 1e-9:
+            return "thumb and index released, the knife stayed in the hand"
+        return None
+
+    def kept() -> str:
+        if worst[0] > s.drop_m or worst[1] > s.drop_deg:
+            return (f"the paper's release (III-C) failed: with thumb and index open the knife moved "
+                    f"{1000 * worst[0]:.0f} mm / {worst[1]:.0f}° relative to the palm")
+        return ""
+
+    held = ep.run_phase("release", hold_target, released, s.release_duration + s.release_check + 0.5, kept)
+    links = [ep.names[k] for k in np.flatnonzero(ep.reading.tactile_normal_force > 0)]
+    return {"held": held, "moved_m": worst[0], "turned_deg": worst[1], "links_at_end": links,
+            "reason": ep.phases[-1].reason}
+
+
+def _columns(ep: _Episode, fingers: tuple[str, ...]) -> np.ndarray:
+    from knifegrip.sim.shadow_hand import FINGER_JOINTS  # noqa: PLC0415
+
+    return np.array([ep.col[j] for f in fingers for j in FINGER_JOINTS[f]] +
+                    ([ep.col["rh_FFJ1"]] if "ff" in fingers and "rh_FFJ1" not in FINGER_JOINTS["ff"] else []))
+
+
+def _metrics(ep: _Episode, board_ref) -> dict:
+    from knifegrip.sim.grasp_metrics import grasp_metrics  # noqa: PLC0415
+
+    return grasp_metrics(ep, board_ref)
+
+
+__all__ = ["GraspRun", "GraspSettings", "PHASES2", "pose_error_deg", "run_power_grasp"]
