@@ -118,8 +118,20 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     result = run_pivot(built, scenario.pivot_settings(), observer=observer)
     metrics = pivot_metrics(result)
     success, reason = judge(result, metrics, scenario.limits.to_limits())
+    records = list(result.phases)
+    phase2 = None
+    if scenario.phases == "all" and result.success:
+        from knifegrip.sim.power_grasp_episode import run_power_grasp  # noqa: PLC0415
+
+        grasp = run_power_grasp(built, result, observer=observer)
+        records += grasp.phases
+        phase2 = {"success": grasp.success, "reason": grasp.reason, "grasp_type": grasp.grasp_type,
+                  "release_attempt": grasp.release_attempt, **grasp.metrics}
+        if success and not grasp.success:
+            success, reason = False, f"phase 2: {grasp.reason}"
+        result.sim_s = float(result.extra["state"]["data"].time)
     phases = [{"name": p.name, "success": p.success, "t_start": p.t_start, "t_end": p.t_end, "reason": p.reason}
-              for p in result.phases]
+              for p in records]
     meta = {"knife": knife.name, "p0": result.p0.tolist(), "params": params}
     window = result.extra.get("window")
     report = {
@@ -136,6 +148,9 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
             "paper_model": {"f_min_N": window.paper_f_min, "f_max_N": window.paper_f_max, "feasible": window.paper_feasible}},
         "timing": _timing(result.wall_s, result.sim_s),
     }
+    if phase2 is not None:
+        report["phase2"] = phase2
+        metrics.update({k: phase2[k] for k in ("grasp_type", "phase2_knife_motion_m", "phase2_knife_motion_deg")})
     return report, result.log, meta
 
 

@@ -202,7 +202,8 @@ class Scenario(_Section):
     """Knife-finger torsional friction coefficient [m]."""
     squeeze_N: Positive | None = None
     """Per-finger squeeze [N]; unset: chosen inside the squeeze window."""
-    phases: Literal["pivot", "settle"] = "pivot"
+    phases: Literal["pivot", "settle", "all"] = "pivot"
+    """How far the episode runs: settle only, phase 1 (pivot), or phase 1 + phase 2 (all)."""
     seed: Annotated[int, Field(ge=0)] = 0
     """Recorded with the results (the episode is deterministic)."""
     timing: TimingScenario = TimingScenario()

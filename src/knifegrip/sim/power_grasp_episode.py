@@ -1,6 +1,6 @@
 """Phase 2 (paper III, and beyond), continuing the live end state of phase 1.
 
-    wrap → cage → release → [reorient → enclose] → lift → present → hold_present
+    wrap → cage → release → [reorient → enclose] → tighten → lift → present → hold_present
 
 * wrap (III-A): fingers 3-5 close joint by joint, each joint stopping on a tactile touch of a
   descendant link, its limit or a block (`knifegrip.control.wrap`); thumb and index keep
@@ -38,7 +38,7 @@ from knifegrip.sim.poses import TurnAbout, still
 from knifegrip.sim.scene import Scene
 from knifegrip.sim.shadow_hand import HAND_JOINTS
 
-PHASES2 = ("wrap", "cage", "release", "reorient", "enclose", "lift", "present", "hold_present")
+PHASES2 = ("wrap", "cage", "release", "reorient", "enclose", "tighten", "lift", "present", "hold_present")
 WRAP_FINGERS = ("mf", "rf", "lf")
 _LINKS = {"mf": ("proximal", "middle", "distal"), "rf": ("proximal", "middle", "distal"),
           "lf": ("proximal", "middle", "distal")}
@@ -71,6 +71,13 @@ class GraspSettings:
     """Knife motion relative to the palm that counts as lost (release, lift, present, hold)."""
     min_clearance: float = 0.10
     """Lowest knife point above the board at the end of the lift [m]."""
+    lift_squeeze: float = 6.0
+    """Thumb normal force for the lift and after [N] (raised after the pivot, whose upper bound
+    2 eta F < tau_g no longer applies; grasp_findings.md)."""
+    lift_wrap_torque: float = 0.3
+    """Torque the wrapped joints of fingers 3-5 press with from the lift on [N m]."""
+    tighten: float = 0.5
+    """Ramp time of the squeeze and wrap torque before the lift [s]."""
 
 
 @dataclass
@@ -363,6 +370,22 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
                             ep.phases, ep.log, _metrics(ep, board_ref), attempt)
         ep.restore(snap)
         ep.phases[-1].reason += f"; restored the caged state at t = {ep.data.time:.3f} s, fallback: pinch and wrap kept"
+
+    # tighten: more squeeze and wrap torque now that the pivot's bound is behind
+    f_start, t_start = ep._cmd_palm["force"], float(ep.data.time)
+    ref0 = {c: float(ep.pinch.hold_ref[c]) for joints in wrap_joints(ep).values() for c in
+            [j.column for j in joints] + [j.follower for j in joints if j.follower is not None]}
+    touched = {c for c in ref0 if ep.reading.hand_q[c] > 0.05}
+    extra = (s.lift_wrap_torque - s.wrap.squeeze) / s.wrap.kp
+
+    def tightened() -> str | None:
+        a = min((ep.data.time - t_start) / s.tighten, 1.0)
+        ep._cmd_palm["force"] = f_start + a * (s.lift_squeeze - f_start)
+        ep.set_refs({c: ref0[c] + a * extra for c in touched})
+        return f"thumb {s.lift_squeeze:g} N, wrap {s.lift_wrap_torque:g} N m" if a >= 1.0 else None
+
+    if not ep.run_phase("tighten", hold_target, tightened, s.tighten + 0.5, on_board):
+        return fail(ep.phases[-1].reason)
 
     # lift
     palm_ref = ep.knife_in_palm()
