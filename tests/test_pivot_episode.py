@@ -1,10 +1,10 @@
-"""One full phase-1 episode on the chef knife at the default parameters, judged from the log."""
+"""Full phase-1 episodes at the default parameters (chef in detail, paring and nakiri judged), from the log."""
 
 import numpy as np
 import pytest
 
 from knifegrip.geometry import resolve_knife
-from knifegrip.report.pivot_report import pivot_metrics
+from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
 from knifegrip.sim.pivot_episode import PHASES, PivotSettings, run_pivot
 from knifegrip.sim.scene import SceneConfig, compile_scene
 
@@ -53,13 +53,24 @@ def test_squeeze_is_inside_its_window(chef_run):
     assert abs(np.mean(log.thumb_normal[: log.n][pivot]) - m["squeeze_N"]) < 0.1 * m["squeeze_N"]
 
 
-def test_point_stays_within_the_grid_slip_limit(chef_run):
-    # The issue's default target is 5 mm; the sideways sway measured here is 5.7 mm (open).
+def test_point_stays_within_the_slip_limit(chef_run):
+    # The pivot issue's target at the default parameters (measured: 1.7 mm).
     _, m = chef_run
-    assert m["tip_slip_max_m"] <= 0.010
+    assert m["tip_slip_max_m"] <= 0.005
     assert m["tip_lift_max_m"] < 0.002
 
 
 def test_no_motor_saturates(chef_run):
     _, m = chef_run
     assert m["torque_saturation_fraction"] == 0.0
+
+
+@pytest.mark.parametrize("name", ["paring", "nakiri"])
+def test_small_and_square_tipped_knives_meet_every_invariant(name):
+    # The lightest handle (paring, squeeze window 0.34-0.61 N) and a square tip that meets the
+    # board with a corner (nakiri): the judge checks slip <= 5 mm, board support, pinch contact,
+    # psi and the handle on the hand, exactly as for the chef.
+    run = run_pivot(compile_scene(SceneConfig(knife=resolve_knife(name))), PivotSettings())
+    metrics = pivot_metrics(run)
+    ok, reason = judge(run, metrics, PivotLimits())
+    assert ok, reason
