@@ -153,8 +153,10 @@ class PivotScenario(_Section):
     """Friction margin of the desired forces, μ_eff = κ μ [-]."""
     steer_kp: Annotated[float, Field(ge=0, le=1)] = _PIVOT.steer_kp
     """Proportional gain of the fingertips' steering of the held points of the knife [m/m]."""
-    steer_ki: Annotated[float, Field(ge=0, le=50)] = _PIVOT.steer_ki
-    """Integral gain of that steering [1/s]."""
+    steer_ki_per_newton: Annotated[float, Field(ge=0, le=20)] = _PIVOT.steer_ki_per_newton
+    """Integral gain of that steering per newton of squeeze [1/(N s)]."""
+    steer_ki_min: Annotated[float, Field(ge=0, le=50)] = _PIVOT.steer_ki_min
+    """Least integral gain of that steering [1/s]."""
 
 
 class LimitsScenario(_Section):
@@ -244,7 +246,8 @@ class Scenario(_Section):
         return PivotSettings(squeeze=self.squeeze_N, phi_deg=self.pivot.phi_deg,
                              psi_overshoot_deg=self.pivot.psi_overshoot_deg,
                              behind_heel_fraction=self.pivot.behind_heel_fraction, kappa=self.pivot.kappa,
-                             steer_kp=self.pivot.steer_kp, steer_ki=self.pivot.steer_ki,
+                             steer_kp=self.pivot.steer_kp, steer_ki_per_newton=self.pivot.steer_ki_per_newton,
+                             steer_ki_min=self.pivot.steer_ki_min,
                              timing=self.timing.to_timing(), finger_gains=self.fingers.to_gains(),
                              arm=self.arm.to_config())
 

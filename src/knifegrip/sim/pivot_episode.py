@@ -94,8 +94,13 @@ class PivotSettings:
     steer_kp: float = 0.0
     """Proportional gain of the fingertips' steering of the held points [m/m] (0: pure integral,
     since a finger moved by the error moves the knife by about as much, a gain near 1 rings)."""
-    steer_ki: float = 3.0
-    """Integral gain of the fingertips' steering of the held points [1/s]."""
+    steer_ki_per_newton: float = 1.0
+    """Integral gain of the fingertips' steering of the held points, per newton of squeeze
+    [1/(N s)]. The knife follows a fingertip through the contact's creep, whose stiffness grows
+    with the normal force (creep rate ~ eta f_t / (mu^2 F)): a light pinch (paring, 0.45 N)
+    drops the knife at a gain a heavy one needs (cleaver, 8.4 N: 8/s)."""
+    steer_ki_min: float = 1.5
+    """Least integral gain of the steering [1/s]."""
 
 
 @dataclass
@@ -255,6 +260,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     phase_start = 0.0
     held_k = np.zeros((2, 3))  # the knife's material points under thumb and index (knife frame)
     err_sum = np.zeros((2, 3))
+    steer_ki = settings.steer_ki_min
     target: PoseTarget | None = None  # the palm's last pivot target (exposed for phase 2)
 
     def begin(name: str, t: float) -> None:
@@ -358,6 +364,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                     c1, c2 = plan.pinch.p1, plan.pinch.p2
                 held_k[:] = (c1, c2)
                 pinch_ctrl.gains = replace(pinch_ctrl.gains, kd=pinch_ctrl.gains.kd_holding)
+                steer_ki = max(settings.steer_ki_min, settings.steer_ki_per_newton * squeeze)
                 arm_ctrl = ArmController(model, sensors.layout, settings.arm)
                 pre_pivot_ref = (reading.knife_pos.copy(), reading.knife_rot.copy())
                 palm_path = _PalmPath(path, palm0_pos, palm0_rot)
@@ -391,7 +398,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             err = held - desired
             err -= np.outer(err @ n1, n1)
             err_sum += err * dt
-            aim1, aim2 = desired - settings.steer_kp * err - settings.steer_ki * err_sum
+            aim1, aim2 = desired - settings.steer_kp * err - steer_ki * err_sum
             spin = float(sample.omega @ x_w) if tau_path > path.t1 else 0.0
             sol = solve_contact_forces(params, r0=sample.p0 - sample.c, r1=sample.p1 - sample.c, r2=sample.p2 - sample.c,
                                        n1=n1, n2=n2, Q=sample.R @ mp.inertia @ sample.R.T, omega=sample.omega,
