@@ -33,7 +33,7 @@ def test_the_point_stays_on_the_board_through_the_wrap(chef_phase2):
     pivot, grasp = chef_phase2
     rows = grasp.log.rows("wrap")
     assert np.max(grasp.log.tip[rows, 2] - pivot.p0[2]) < 0.002
-    assert grasp.metrics["wrap_knife_motion_m"] < 0.02  # measured 10.3 mm (issue 4 asks 5 mm: not met yet)
+    assert grasp.metrics["wrap_knife_motion_m"] < 0.02  # measured 8.0 mm (issue 4 asks 5 mm: not met yet)
 
 
 def test_cage_brings_xi_below_atan_mu(chef_phase2):
@@ -41,3 +41,12 @@ def test_cage_brings_xi_below_atan_mu(chef_phase2):
     cage = next(p for p in grasp.phases if p.name == "cage")
     assert cage.success, cage.reason
     assert np.tan(np.radians(grasp.metrics["cage"]["xi_end_deg"])) < 1.0
+
+
+def test_the_fallback_pinch_lifts_the_knife_clear_of_the_board_without_losing_it(chef_phase2):
+    _, grasp = chef_phase2
+    lift = next(p for p in grasp.phases if p.name == "lift")
+    assert lift.success, lift.reason  # the phase's own check: within 1 cm / 10 deg of the palm
+    assert grasp.metrics["lift_height_m"] >= 0.10  # issue 4: lowest knife point 10 cm above the board
+    assert grasp.metrics["lift_drift_m"] < 0.01 and grasp.metrics["lift_drift_deg"] < 10.0
+    assert {"rh_C_thdistal", "rh_C_ffdistal"} <= set(grasp.metrics["lift_links"])

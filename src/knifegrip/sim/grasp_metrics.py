@@ -76,6 +76,7 @@ def grasp_metrics(ep, board_ref) -> dict:
     lift = log.rows("lift")
     if len(lift):
         out["lift_height_m"] = float(log.board_gap[lift[-1]])
+        out["lift_links"] = links_touching(ep, lift[-1])
     hold = log.rows("hold_present")
     if len(hold):
         out["hold_drift_m"], out["hold_drift_deg"] = out["hold_present_drift_m"], out["hold_present_drift_deg"]

@@ -63,21 +63,27 @@ class GraspSettings:
     """Time after the release the knife must stay in the hand [s]."""
     lift_height: float = 0.13
     """[m]"""
-    lift_duration: float = 2.0
-    present_duration: float = 2.5
+    lift_duration: float = 4.0
+    present_duration: float = 6.0
     hold: float = 2.0
     drop_m: float = 0.01
     drop_deg: float = 10.0
     """Knife motion relative to the palm that counts as lost (release, lift, present, hold)."""
     min_clearance: float = 0.10
     """Lowest knife point above the board at the end of the lift [m]."""
-    lift_squeeze: float = 6.0
+    lift_squeeze: float = 14.0
     """Thumb normal force for the lift and after [N] (raised after the pivot, whose upper bound
-    2 eta F < tau_g no longer applies; grasp_findings.md)."""
-    lift_wrap_torque: float = 0.3
-    """Torque the wrapped joints of fingers 3-5 press with from the lift on [N m]."""
-    tighten: float = 0.5
-    """Ramp time of the squeeze and wrap torque before the lift [s]."""
+    2 eta F < tau_g no longer applies; grasp_findings.md). Chef: 6-10 N let the knife turn 10 deg
+    in the hand within 1 s of the lift, 12 N lifted it with 8.3 deg, 14 N with 6.0 deg."""
+    lift_wrap_torque: float = 0.03
+    """Torque the wrapped joints of fingers 3-5 press with from the lift on [N m] (unless opened)."""
+    wrap_open: float = 0.3
+    """The wrapped joints of fingers 3-5 open by this before the lift [rad]; 0 keeps the wrap.
+    On the chef the wrapped fingertips chattered on the handle's faces and rolled the knife
+    about its long axis in the pinch (10 deg within 1 s of the lift at 0.03-0.3 N m); opened,
+    the pinch carries the knife: a fallback, labelled "fallback pinch"."""
+    tighten: float = 1.0
+    """Ramp time of the squeeze and of the wrap torque (or opening) before the lift [s]."""
 
 
 @dataclass
@@ -85,7 +91,7 @@ class GraspRun:
     success: bool
     reason: str
     grasp_type: str
-    """"power", "fallback pinch-wrap" or "none"."""
+    """"power", "fallback pinch-wrap", "fallback pinch" (fingers 3-5 opened for the lift) or "none"."""
     phases: list[PhaseRecord]
     log: GraspLog
     metrics: dict
@@ -376,13 +382,16 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
     ref0 = {c: float(ep.pinch.hold_ref[c]) for joints in wrap_joints(ep).values() for c in
             [j.column for j in joints] + [j.follower for j in joints if j.follower is not None]}
     touched = {c for c in ref0 if ep.reading.hand_q[c] > 0.05}
-    extra = (s.lift_wrap_torque - s.wrap.squeeze) / s.wrap.kp
+    extra = -s.wrap_open if s.wrap_open > 0.0 else (s.lift_wrap_torque - s.wrap.squeeze) / s.wrap.kp
+    if s.wrap_open > 0.0:
+        grasp_type = "fallback pinch"
 
     def tightened() -> str | None:
         a = min((ep.data.time - t_start) / s.tighten, 1.0)
         ep._cmd_palm["force"] = f_start + a * (s.lift_squeeze - f_start)
         ep.set_refs({c: ref0[c] + a * extra for c in touched})
-        return f"thumb {s.lift_squeeze:g} N, wrap {s.lift_wrap_torque:g} N m" if a >= 1.0 else None
+        wrap = f"fingers 3-5 opened {s.wrap_open:g} rad" if s.wrap_open > 0.0 else f"wrap {s.lift_wrap_torque:g} N m"
+        return f"thumb {s.lift_squeeze:g} N, {wrap}" if a >= 1.0 else None
 
     if not ep.run_phase("tighten", hold_target, tightened, s.tighten + 0.5, on_board):
         return fail(ep.phases[-1].reason)
