@@ -48,6 +48,10 @@ from knifegrip.sim.wiring import Wiring, wire
 
 TOUCH_FORCE = 0.05
 """Tactile normal force on a non-pinching hand link that ends the pivot [N]."""
+MIN_WINDOW_RATIO = 1.25
+"""Least F_max / F_min of a squeeze window the episode attempts: the thumb's normal force tracks
+its target with 5-11 % rms error (chef, bread, utility), so the chosen squeeze (the geometric
+mean) must have ~12 % to spare on both sides (chef, mu = 0.5: 7.31-8.38 N, dropped)."""
 STOP_SETTLE = 0.1
 """Time the frozen pivot target is held before the hold phase starts [s]."""
 
@@ -309,10 +313,13 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 window = (sw.f_min, sw.f_max)
                 if settings.squeeze is not None:
                     squeeze = float(settings.squeeze)
-                elif sw.feasible:
+                elif sw.feasible and sw.f_max >= MIN_WINDOW_RATIO * sw.f_min:
                     squeeze = choose_squeeze(sw)
                 else:
-                    failure = f"refused before lifting: {sw.reason}"
+                    why = sw.reason if not sw.feasible else (
+                        f"the squeeze window {sw.f_min:.3g}-{sw.f_max:.3g} N is narrower than the thumb "
+                        f"force's tracking error (it must span a factor {MIN_WINDOW_RATIO:g})")
+                    failure = f"refused before lifting: {why}"
                     phases[-1].success, phases[-1].reason = False, failure
                     break
                 tracker = _JointTracker(wiring, reading.arm_q, plan.above.arm_q(), reading.hand_q, plan.above.hand_q(), t, timing.approach)
