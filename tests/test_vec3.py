@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from knifegrip.control.finger_controller import _across, _clip
+from knifegrip.control.finger_controller import _across, _error_and_integral
 from knifegrip.control.sensing import as_slice
 from knifegrip.geometry.vec3 import cross3
 
@@ -14,14 +14,19 @@ def test_cross3_equals_numpy_cross_bit_for_bit():
         assert np.array_equal(cross3(a, b), np.cross(a, b))
 
 
-def test_across_and_clip_equal_their_numpy_forms_bit_for_bit():
+def test_across_and_integral_equal_their_numpy_forms_bit_for_bit():
     rng = np.random.default_rng(4)
     for _ in range(2000):
         n = rng.normal(size=3)
         n /= np.linalg.norm(n)
         assert np.array_equal(_across(n), np.eye(3) - np.outer(n, n))
-        v = rng.normal(size=3) * 1e-4
-        assert np.array_equal(_clip(v, 1e-4), np.clip(v, -1e-4, 1e-4))
+        target, point = rng.normal(size=3) * 1e-2, rng.normal(size=3) * 1e-2
+        integral, dt = rng.normal(size=3) * 1e-4, 0.002
+        e, clipped = _error_and_integral(target, point, integral.tolist(), dt, 1e-4)
+        assert np.array_equal(e, target - point)
+        assert np.array_equal(clipped, np.clip(integral + (target - point) * dt, -1e-4, 1e-4))
+    _, kept = _error_and_integral(np.array([np.nan, 0.0, 1.0]), np.zeros(3), [0.0, 0.0, 0.0], dt, 1e-4)
+    assert np.isnan(kept[0]) and kept[1:] == [0.0, 1e-4]
 
 
 def test_as_slice_only_for_runs():

@@ -121,8 +121,8 @@ class PinchController:
         active = np.concatenate([thumb.hand_columns, index.hand_columns])
         self._hold_kp[active] = 0.0
         self._hold_kd[active] = 0.0
-        self._int_th = np.zeros(3)
-        self._int_ff = np.zeros(3)
+        self._int_th = [0.0, 0.0, 0.0]  # ∫e dt of each fingertip [m s]
+        self._int_ff = [0.0, 0.0, 0.0]
         self._int_force = 0.0
         self._last_time: float | None = None
         self._n_hand = n_hand
@@ -132,8 +132,8 @@ class PinchController:
         self.last_thumb_force = 0.0
 
     def reset_integrators(self) -> None:
-        self._int_th[:] = 0.0
-        self._int_ff[:] = 0.0
+        self._int_th = [0.0, 0.0, 0.0]
+        self._int_ff = [0.0, 0.0, 0.0]
         self._int_force = 0.0
         self._last_time = None
 
@@ -166,25 +166,25 @@ class PinchController:
         p_ff, v_ff, j_ff = self._point(self.index)
         self.last_points = (p_th, p_ff)
 
+        # Element-wise arithmetic on Python floats (the same IEEE operations, in the same order,
+        # as numpy's on 3-vectors, without ~0.5 us of call overhead each); products stay numpy.
         n = command.thumb_normal
-        across = _across(n)
-        e_th = command.thumb_point - p_th
-        self._int_th = _clip(self._int_th + e_th * dt, g.integral_limit)
+        kp, ki, kd = g.kp, g.ki, g.kd
+        e, self._int_th = _error_and_integral(command.thumb_point, p_th, self._int_th, dt, g.integral_limit)
         measured = float(reading.tactile_normal_force[self.thumb.tactile_slot])
         self.last_thumb_force = measured
-        position = g.kp * e_th + g.ki * self._int_th - g.kd * (v_th - command.thumb_velocity)
-        if command.thumb_force is None:  # closing: position control in every direction
-            f_th = position + command.thumb_feedforward
-        else:
+        f_th = np.array([kp * x + ki * i - kd * (v - vd) + f for x, i, v, vd, f in zip(  # position law + f_1,d
+            e, self._int_th, v_th.tolist(), command.thumb_velocity.tolist(), command.thumb_feedforward.tolist())])
+        if command.thumb_force is not None:  # else closing: position control in every direction
             error = command.thumb_force - measured
             self._int_force = min(max(self._int_force + error * dt, -g.force_integral_limit), g.force_integral_limit)
             normal_force = command.thumb_force + g.force_kp * error + g.force_ki * self._int_force
-            f_th = across @ (position + command.thumb_feedforward)
+            f_th = _across(n) @ f_th
             f_th += n * (max(normal_force, 0.0) - g.force_kd * float(n @ (v_th - command.thumb_velocity)))
 
-        e_ff = command.index_point - p_ff
-        self._int_ff = _clip(self._int_ff + e_ff * dt, g.integral_limit)
-        f_ff = command.index_feedforward + g.kp * e_ff + g.ki * self._int_ff - g.kd * (v_ff - command.index_velocity)
+        e, self._int_ff = _error_and_integral(command.index_point, p_ff, self._int_ff, dt, g.integral_limit)
+        f_ff = np.array([f + kp * x + ki * i - kd * (v - vd) for f, x, i, v, vd in zip(
+            command.index_feedforward.tolist(), e, self._int_ff, v_ff.tolist(), command.index_velocity.tolist())])
 
         tau += j_th.T @ f_th + j_ff.T @ f_ff
         return tau
@@ -198,9 +198,14 @@ def _across(n: np.ndarray) -> np.ndarray:
                      (0.0 - c * a, 0.0 - c * b, 1.0 - c * c)))
 
 
-def _clip(v: np.ndarray, limit: float) -> np.ndarray:
-    """`np.clip(v, -limit, limit)` without its Python-level overhead."""
-    return np.minimum(np.maximum(v, -limit), limit)
+def _error_and_integral(target: np.ndarray, point: np.ndarray, integral: list[float], dt: float,
+                        limit: float) -> tuple[list[float], list[float]]:
+    """e = target - point [m] and the integral after this tick, clipped to ±limit [m s], on
+    floats: the same operations as ``np.clip(integral + e * dt, -limit, limit)`` (NaN kept)."""
+    e = [a - b for a, b in zip(target.tolist(), point.tolist())]
+    lo = -limit
+    sums = [i + x * dt for i, x in zip(integral, e)]
+    return e, [limit if v > limit else lo if v < lo else v for v in sums]
 
 
 __all__ = ["FingerCommand", "FingerGains", "FingertipPoint", "PinchController"]

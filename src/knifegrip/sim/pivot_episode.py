@@ -262,6 +262,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     err_sum = np.zeros((2, 3))
     steer_ki = settings.steer_ki_min
     target: PoseTarget | None = None  # the palm's last pivot target (exposed for phase 2)
+    pinch_ref: tuple | None = None  # the knife's K0 contacts and normals, for close and preload
+    held_ref: tuple | None = None  # the pivot's references once frozen (they no longer change)
 
     def begin(name: str, t: float) -> None:
         nonlocal k_phase, phase_start
@@ -281,7 +283,6 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
         arm_tau = hand_tau = None
         cmd: FingerCommand | None = None
         sample = None
-        sol = None
 
         if name == "settle":
             arm_tau, hand_tau = hold.joint_torques(reading)
@@ -334,9 +335,10 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             s = quintic_profile(min(t - phase_start, timing.close), timing.close)[0] if name == "close" else 1.0
             # Targets stay where the knife lay at K0: chasing the sensed knife would let any
             # push drag the targets along with it.
-            s0 = path.sample(0.0)
-            p1, p2 = s0.p1, s0.p2
-            n1, n2 = s0.R @ n1_k, s0.R @ n2_k
+            if pinch_ref is None:  # (path stays the first plan until the end of the preload)
+                s0 = path.sample(0.0)
+                pinch_ref = (s0.p1, s0.p2, s0.R @ n1_k, s0.R @ n2_k)
+            p1, p2, n1, n2 = pinch_ref
             back = (1.0 - s) * 0.012
             if name == "close":
                 cmd = FingerCommand(p1 - back * n1, p2 - back * n2, n1, None, np.zeros(3), np.zeros(3))
@@ -378,13 +380,26 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             frozen = stop_at is not None
             if frozen:
                 tau_path = stop_at
-            sample = path.sample(tau_path)
-            if frozen:
-                zero = np.zeros(3)
-                sample = sample._replace(omega=zero, omega_dot=zero, c_dot=zero, c_ddot=zero)
-            target = palm_path.target(sample, tau_path)
+            if held_ref is None:  # while the pivot is frozen, the references are those of stop_at
+                sample = path.sample(tau_path)
+                if frozen:
+                    zero = np.zeros(3)
+                    sample = sample._replace(omega=zero, omega_dot=zero, c_dot=zero, c_ddot=zero)
+                target = palm_path.target(sample, tau_path)
+                n1, n2 = sample.R @ n1_k, sample.R @ n2_k
+                desired = np.array([sample.p1, sample.p2])
+                spin = float(sample.omega @ x_w) if tau_path > path.t1 else 0.0
+                sol = solve_contact_forces(params, r0=sample.p0 - sample.c, r1=sample.p1 - sample.c,
+                                           r2=sample.p2 - sample.c, n1=n1, n2=n2, Q=sample.R @ mp.inertia @ sample.R.T,
+                                           omega=sample.omega, omega_dot=sample.omega_dot, relative_spin=spin)
+                f1_d, f2_d, f0_d = _at_squeeze(sol, n1, squeeze)
+                v1 = cross3(sample.omega, sample.p1 - sample.p0)
+                v2 = cross3(sample.omega, sample.p2 - sample.p0)
+                if frozen:
+                    held_ref = (sample, target, n1, n2, desired, f1_d, f2_d, f0_d, v1, v2)
+            else:
+                sample, target, n1, n2, desired, f1_d, f2_d, f0_d, v1, v2 = held_ref
             arm_tau = arm_ctrl.joint_torques(reading, target)
-            n1, n2 = sample.R @ n1_k, sample.R @ n2_k
             # Steer the knife's pose through the tangential creep: under MuJoCo's coupled
             # torsion-sliding law each contact creeps like a viscous joint under its share of
             # the weight, the one carrying more faster (the share is set by statics), which
@@ -394,18 +409,10 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             # the knife's material point it holds (vision), PI: the finger carries the creep
             # while the knife stays on its path.
             held = reading.knife_pos + held_k @ reading.knife_rot.T
-            desired = np.array([sample.p1, sample.p2])
             err = held - desired
-            err -= np.outer(err @ n1, n1)
+            err -= (err @ n1)[:, None] * n1  # np.outer(err @ n1, n1), without its Python layer
             err_sum += err * dt
             aim1, aim2 = desired - settings.steer_kp * err - steer_ki * err_sum
-            spin = float(sample.omega @ x_w) if tau_path > path.t1 else 0.0
-            sol = solve_contact_forces(params, r0=sample.p0 - sample.c, r1=sample.p1 - sample.c, r2=sample.p2 - sample.c,
-                                       n1=n1, n2=n2, Q=sample.R @ mp.inertia @ sample.R.T, omega=sample.omega,
-                                       omega_dot=sample.omega_dot, relative_spin=spin)
-            f1_d, f2_d, f0_d = _at_squeeze(sol, n1, squeeze)
-            v1 = cross3(sample.omega, sample.p1 - sample.p0)
-            v2 = cross3(sample.omega, sample.p2 - sample.p0)
             cmd = FingerCommand(aim1, aim2, n1, squeeze, f1_d, f2_d, v1, v2)
             hand_tau = pinch_ctrl.joint_torques(reading, cmd, robot_updated=True)
             log.f0_des[tick] = f0_d
