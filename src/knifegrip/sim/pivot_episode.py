@@ -31,6 +31,7 @@ from scipy.spatial.transform import Rotation
 from knifegrip.control.arm_controller import ArmController, ArmControllerConfig, PoseTarget
 from knifegrip.control.finger_controller import FingerCommand, FingerGains, FingertipPoint, PinchController
 from knifegrip.control.joint_hold import JointHold
+from knifegrip.control.sensing import as_slice
 from knifegrip.geometry import handle_end, mass_properties, point_p0
 from knifegrip.geometry import KnifeSpec, Pinch
 from knifegrip.geometry.vec3 import cross3
@@ -249,6 +250,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     R1 = np.eye(3)
     x_w = np.array([1.0, 0.0, 0.0])
     palm_id = model.body("rh_palm").id
+    arm_motors, hand_motors = (as_slice(ids) for ids in np.split(wiring.actuators.motor_ids, [6]))
     palm0_pos = palm0_rot = None
     palm_path: _PalmPath | None = None
     # Logged angles are computed after the loop, in one batch (scipy rotations cost ~70 us each).
@@ -446,8 +448,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
         log.f0[tick] = forces[0, 2]
         log.f1[tick] = forces[1]
         log.f2[tick] = forces[2]
-        log.tau_arm[tick] = ctrl[wiring.actuators.motor_ids[:6]]
-        log.ctrl_hand[tick] = ctrl[wiring.actuators.motor_ids[6:]]
+        log.tau_arm[tick] = ctrl[arm_motors]
+        log.ctrl_hand[tick] = ctrl[hand_motors]
         log.saturated[tick] = np.count_nonzero(sat) > 0  # = sat.any(), without its Python layer
         log.thumb_contact[tick] = forces[1] @ forces[1] > 0  # |f| > 0 (norm is sqrt of this dot)
         log.index_contact[tick] = forces[2] @ forces[2] > 0
