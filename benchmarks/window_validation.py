@@ -282,9 +282,10 @@ def settle_window(run: PivotRun, case: Case, creep_gain: float, *, f0_margin: fl
                       psi=run.psi, t01=settings.timing.t01, t12=settings.timing.t12)
     params = ContactForceParams(mass=mp.mass, mu=case.mu, eta=case.eta, kappa=settings.kappa)
     w = run.extra["window"]
-    with _handle_normals(pinch.n1) if handle_normals else nullcontext():
-        return squeeze_window(params, path, inertia=mp.inertia, edge_margin=w.edge_margin,
-                              creep_gain=creep_gain, f0_margin=f0_margin)
+    # The episode passes the handle's normals since c4de2b3 (`handle_normals` is kept for the
+    # older what-if and now changes nothing).
+    return squeeze_window(params, path, inertia=mp.inertia, edge_margin=w.edge_margin,
+                          creep_gain=creep_gain, f0_margin=f0_margin, normals=(pinch.n1, pinch.n2))
 
 
 def one(job: tuple[Case, float | None]) -> dict:
@@ -310,7 +311,7 @@ def one(job: tuple[Case, float | None]) -> dict:
         "f0_min": metrics.get("f0_min_N", math.nan), "wall_s": run.wall_s, **creep,
         **load_ratios(run, case.mu),
     }
-    if squeeze is None:
+    if squeeze is None and run.path is not None and not run.reason.startswith("refused"):
         again = settle_window(run, case, DEFAULT_CREEP_GAIN)
         if (again.f_min, again.f_max) != (window.f_min, window.f_max):
             raise RuntimeError(f"{case.label}: the recomputed window differs from the episode's")

@@ -31,6 +31,7 @@ from scipy.spatial.transform import Rotation
 from knifegrip.control.arm_controller import ArmController, ArmControllerConfig, PoseTarget
 from knifegrip.control.finger_controller import FingerCommand, FingerGains, FingertipPoint, PinchController
 from knifegrip.control.joint_hold import JointHold
+from knifegrip.control.sensing import as_slice
 from knifegrip.geometry import handle_end, mass_properties, point_p0
 from knifegrip.geometry import KnifeSpec, Pinch
 from knifegrip.geometry.vec3 import cross3
@@ -253,6 +254,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     R1 = np.eye(3)
     x_w = np.array([1.0, 0.0, 0.0])
     palm_id = model.body("rh_palm").id
+    arm_motors, hand_motors = (as_slice(ids) for ids in np.split(wiring.actuators.motor_ids, [6]))
     palm0_pos = palm0_rot = None
     palm_path: _PalmPath | None = None
     # Logged angles are computed after the loop, in one batch (scipy rotations cost ~70 us each).
@@ -266,6 +268,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     err_sum = np.zeros((2, 3))
     steer_ki = settings.steer_ki_min
     target: PoseTarget | None = None  # the palm's last pivot target (exposed for phase 2)
+    pinch_ref: tuple | None = None  # the knife's K0 contacts and normals, for close and preload
+    held_ref: tuple | None = None  # the pivot's references once frozen (they no longer change)
 
     def begin(name: str, t: float) -> None:
         nonlocal k_phase, phase_start
@@ -285,7 +289,6 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
         arm_tau = hand_tau = None
         cmd: FingerCommand | None = None
         sample = None
-        sol = None
 
         if name == "settle":
             arm_tau, hand_tau = hold.joint_torques(reading)
@@ -341,9 +344,10 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             s = quintic_profile(min(t - phase_start, timing.close), timing.close)[0] if name == "close" else 1.0
             # Targets stay where the knife lay at K0: chasing the sensed knife would let any
             # push drag the targets along with it.
-            s0 = path.sample(0.0)
-            p1, p2 = s0.p1, s0.p2
-            n1, n2 = s0.R @ n1_k, s0.R @ n2_k
+            if pinch_ref is None:  # (path stays the first plan until the end of the preload)
+                s0 = path.sample(0.0)
+                pinch_ref = (s0.p1, s0.p2, s0.R @ n1_k, s0.R @ n2_k)
+            p1, p2, n1, n2 = pinch_ref
             back = (1.0 - s) * 0.012
             if name == "close":
                 cmd = FingerCommand(p1 - back * n1, p2 - back * n2, n1, None, np.zeros(3), np.zeros(3))
@@ -385,13 +389,26 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             frozen = stop_at is not None
             if frozen:
                 tau_path = stop_at
-            sample = path.sample(tau_path)
-            if frozen:
-                zero = np.zeros(3)
-                sample = sample._replace(omega=zero, omega_dot=zero, c_dot=zero, c_ddot=zero)
-            target = palm_path.target(sample, tau_path)
+            if held_ref is None:  # while the pivot is frozen, the references are those of stop_at
+                sample = path.sample(tau_path)
+                if frozen:
+                    zero = np.zeros(3)
+                    sample = sample._replace(omega=zero, omega_dot=zero, c_dot=zero, c_ddot=zero)
+                target = palm_path.target(sample, tau_path)
+                n1, n2 = sample.R @ n1_k, sample.R @ n2_k
+                desired = np.array([sample.p1, sample.p2])
+                spin = float(sample.omega @ x_w) if tau_path > path.t1 else 0.0
+                sol = solve_contact_forces(params, r0=sample.p0 - sample.c, r1=sample.p1 - sample.c,
+                                           r2=sample.p2 - sample.c, n1=n1, n2=n2, Q=sample.R @ mp.inertia @ sample.R.T,
+                                           omega=sample.omega, omega_dot=sample.omega_dot, relative_spin=spin)
+                f1_d, f2_d, f0_d = _at_squeeze(sol, n1, squeeze)
+                v1 = cross3(sample.omega, sample.p1 - sample.p0)
+                v2 = cross3(sample.omega, sample.p2 - sample.p0)
+                if frozen:
+                    held_ref = (sample, target, n1, n2, desired, f1_d, f2_d, f0_d, v1, v2)
+            else:
+                sample, target, n1, n2, desired, f1_d, f2_d, f0_d, v1, v2 = held_ref
             arm_tau = arm_ctrl.joint_torques(reading, target)
-            n1, n2 = sample.R @ n1_k, sample.R @ n2_k
             # Steer the knife's pose through the tangential creep: under MuJoCo's coupled
             # torsion-sliding law each contact creeps like a viscous joint under its share of
             # the weight, the one carrying more faster (the share is set by statics), which
@@ -401,18 +418,10 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             # the knife's material point it holds (vision), PI: the finger carries the creep
             # while the knife stays on its path.
             held = reading.knife_pos + held_k @ reading.knife_rot.T
-            desired = np.array([sample.p1, sample.p2])
             err = held - desired
-            err -= np.outer(err @ n1, n1)
+            err -= (err @ n1)[:, None] * n1  # np.outer(err @ n1, n1), without its Python layer
             err_sum += err * dt
             aim1, aim2 = desired - settings.steer_kp * err - steer_ki * err_sum
-            spin = float(sample.omega @ x_w) if tau_path > path.t1 else 0.0
-            sol = solve_contact_forces(params, r0=sample.p0 - sample.c, r1=sample.p1 - sample.c, r2=sample.p2 - sample.c,
-                                       n1=n1, n2=n2, Q=sample.R @ mp.inertia @ sample.R.T, omega=sample.omega,
-                                       omega_dot=sample.omega_dot, relative_spin=spin)
-            f1_d, f2_d, f0_d = _at_squeeze(sol, n1, squeeze)
-            v1 = cross3(sample.omega, sample.p1 - sample.p0)
-            v2 = cross3(sample.omega, sample.p2 - sample.p0)
             cmd = FingerCommand(aim1, aim2, n1, squeeze, f1_d, f2_d, v1, v2)
             hand_tau = pinch_ctrl.joint_torques(reading, cmd, robot_updated=True)
             log.f0_des[tick] = f0_d
@@ -446,8 +455,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
         log.f0[tick] = forces[0, 2]
         log.f1[tick] = forces[1]
         log.f2[tick] = forces[2]
-        log.tau_arm[tick] = ctrl[wiring.actuators.motor_ids[:6]]
-        log.ctrl_hand[tick] = ctrl[wiring.actuators.motor_ids[6:]]
+        log.tau_arm[tick] = ctrl[arm_motors]
+        log.ctrl_hand[tick] = ctrl[hand_motors]
         log.saturated[tick] = np.count_nonzero(sat) > 0  # = sat.any(), without its Python layer
         log.thumb_contact[tick] = forces[1] @ forces[1] > 0  # |f| > 0 (norm is sqrt of this dot)
         log.index_contact[tick] = forces[2] @ forces[2] > 0
