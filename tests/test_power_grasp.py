@@ -50,3 +50,29 @@ def test_the_fallback_pinch_lifts_the_knife_clear_of_the_board_without_losing_it
     assert grasp.metrics["lift_height_m"] >= 0.10  # issue 4: lowest knife point 10 cm above the board
     assert grasp.metrics["lift_drift_m"] < 0.01 and grasp.metrics["lift_drift_deg"] < 10.0
     assert {"rh_C_thdistal", "rh_C_ffdistal"} <= set(grasp.metrics["lift_links"])
+
+
+def test_present_reaches_the_cutting_ready_pose_and_the_hold_keeps_it(chef_phase2):
+    _, grasp = chef_phase2
+    present = next(p for p in grasp.phases if p.name == "present")
+    assert present.success, present.reason  # within 1 cm / 10 deg of the palm since the lift began
+    assert grasp.metrics["present_pose_error_deg"] <= 10.0  # issue 4: vertical, edge down, spine level
+    assert abs(grasp.metrics["present_turn"]["about_pinch_line_deg"]) < 1.0  # the heading that spares ℓ
+    hold = next(p for p in grasp.phases if p.name == "hold_present")
+    assert hold.success, hold.reason
+    assert hold.t_end - hold.t_start >= 2.0 - 1e-9
+    assert grasp.metrics["hold_drift_m"] < 0.005 and grasp.metrics["hold_drift_deg"] < 3.0  # issue 4
+    assert grasp.metrics["min_board_gap_m"] >= 0.10
+    assert grasp.success and grasp.grasp_type == "fallback pinch"
+
+
+def test_present_turn_ends_cutting_ready_and_spares_the_pinch_line():
+    from scipy.spatial.transform import Rotation
+
+    from knifegrip.sim.power_grasp_episode import pose_error_deg, present_turn
+
+    R = Rotation.from_rotvec([0.4, -0.3, 0.2]).as_matrix()
+    line = np.array([0.0, -0.95, 0.31]) / np.linalg.norm([0.0, -0.95, 0.31])
+    rv = present_turn(R, line)
+    assert max(pose_error_deg(Rotation.from_rotvec(rv).as_matrix() @ R).values()) < 1e-6
+    assert abs(np.degrees((R.T @ rv) @ line)) < 1.0

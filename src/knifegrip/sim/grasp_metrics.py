@@ -84,6 +84,8 @@ def grasp_metrics(ep, board_ref) -> dict:
         out["hold_link_force_N"] = {ep.names[k]: float(log.link_force[hold[-1], k])
                                     for k in np.flatnonzero(log.link_force[hold[-1]] > CONTACT_N)}
         out["min_board_gap_m"] = float(log.board_gap[hold].min())
+    if hasattr(ep, "present_turn"):
+        out["present_turn"] = ep.present_turn
     if hasattr(ep, "present_error"):
         out["present_pose_error_deg"] = max(ep.present_error.values())
         out["present_pose_errors_deg"] = ep.present_error

@@ -64,7 +64,10 @@ class GraspSettings:
     lift_height: float = 0.13
     """[m]"""
     lift_duration: float = 4.0
-    present_duration: float = 6.0
+    present_duration: float = 10.0
+    """[s] Chef: at 3 and 6 s the knife turned past 10 deg in the hand (the ring finger's
+    proximal link lets go two thirds into the turn and the blade swings 4-5 deg about knife z);
+    at 10 s it arrives with 6.7 deg."""
     hold: float = 2.0
     drop_m: float = 0.01
     drop_deg: float = 10.0
@@ -173,6 +176,13 @@ class _Episode:
         p, R = self.palm_pose()
         r = self.reading
         return R.T @ (r.knife_pos - p), R.T @ r.knife_rot
+
+    def pinch_line_knife(self) -> np.ndarray:
+        """Unit thumb → index direction ℓ of the pinch command, in the knife frame."""
+        c = self._cmd_palm
+        _, R = self.knife_in_palm()
+        line = R.T @ (c["index_point"] - c["thumb_point"])
+        return line / np.linalg.norm(line)
 
     # -- control ----------------------------------------------------------------------------
     def pinch_command(self, target) -> FingerCommand:
@@ -421,11 +431,9 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
 
     # present: blade plane vertical, edge down, spine horizontal
     r = ep.reading
-    x = r.knife_rot[:, 0].copy()
-    x[2] = 0.0
-    x /= np.linalg.norm(x)
-    goal_rot = np.column_stack([x, [0.0, 0.0, 1.0], np.cross(x, [0.0, 0.0, 1.0])])
-    rotvec = Rotation.from_matrix(goal_rot @ r.knife_rot.T).as_rotvec()
+    rotvec = present_turn(r.knife_rot, ep.pinch_line_knife())
+    ep.present_turn = {"angle_deg": float(np.degrees(np.linalg.norm(rotvec))),
+                       "about_pinch_line_deg": float(np.degrees((r.knife_rot.T @ rotvec) @ ep.pinch_line_knife()))}
     com = r.knife_pos + r.knife_rot @ ep.com_k
     start = lift(lift.end_time)
     present = TurnAbout(com, start.position, start.rotation, rotvec, np.zeros(3), s.present_duration, float(ep.data.time))
@@ -450,6 +458,26 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
     if not ok:
         return fail(ep.phases[-1].reason)
     return GraspRun(True, "", grasp_type, ep.phases, ep.log, _metrics(ep, board_ref), attempt, ep)
+
+
+def present_turn(R: np.ndarray, line_k: np.ndarray, step_deg: float = 1.0) -> np.ndarray:
+    """Rotation vector [rad, world] from the knife's orientation R to a cutting-ready pose (knife
+    y up, z horizontal): of the headings within ±90° of the spine's present one (steps of
+    `step_deg`), the one whose turn has the least component about the pinch line `line_k`
+    (knife frame; the pinch's weak, torsional axis), the smaller turn breaking ties."""
+    x = R[:, 0].copy()
+    x[2] = 0.0
+    x /= np.linalg.norm(x)
+    best, best_cost = np.zeros(3), (np.inf, np.inf)
+    for psi in np.radians(np.arange(-90.0, 90.0 + 1e-9, step_deg)):
+        c, s = np.cos(psi), np.sin(psi)
+        h = np.array([c * x[0] - s * x[1], s * x[0] + c * x[1], 0.0])
+        goal = np.column_stack([h, [0.0, 0.0, 1.0], np.cross(h, [0.0, 0.0, 1.0])])
+        rv = Rotation.from_matrix(goal @ R.T).as_rotvec()
+        cost = (round(abs(float((R.T @ rv) @ line_k)), 6), float(np.linalg.norm(rv)))
+        if cost < best_cost:
+            best, best_cost = rv, cost
+    return best
 
 
 def pose_error_deg(R: np.ndarray) -> dict[str, float]:
@@ -510,4 +538,4 @@ def _metrics(ep: _Episode, board_ref) -> dict:
     return grasp_metrics(ep, board_ref)
 
 
-__all__ = ["GraspRun", "GraspSettings", "PHASES2", "pose_error_deg", "run_power_grasp"]
+__all__ = ["GraspRun", "GraspSettings", "PHASES2", "pose_error_deg", "present_turn", "run_power_grasp"]

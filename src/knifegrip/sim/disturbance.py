@@ -1,0 +1,101 @@
+"""Disturbance test after the hold (issue 4, step 8): the largest pulse the grasp survives.
+
+Pulses of `pulse` s in `xfrc_applied` at the knife's centre of mass (the one documented
+exception to the honest-physics rule): forces along ±x, ±y, ±z of the world and torques about
+the knife's own body axes (taken each tick). After the pulse the controllers keep holding for
+`recover` s; the knife survives when it is back within `tol_m` / `tol_deg` of its pre-pulse
+pose relative to the palm and still touches the hand. Per direction the magnitude is found by
+bisection on [0, max], every trial from a fresh restore of the held state (simulation by
+mj_getState/mj_setState with mjSTATE_INTEGRATION, and the controllers). Trials are not logged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+DIRECTIONS = ("+x_N", "-x_N", "+y_N", "-y_N", "+z_N", "-z_N",
+              "+rx_Nm", "-rx_Nm", "+ry_Nm", "-ry_Nm", "+rz_Nm", "-rz_Nm")
+
+
+@dataclass(frozen=True)
+class DisturbanceSettings:
+    pulse: float = 0.5
+    """[s]"""
+    recover: float = 1.0
+    """Holding after the pulse before the knife is judged [s]."""
+    tol_m: float = 0.01
+    tol_deg: float = 10.0
+    max_force: float = 20.0
+    """Upper end of the force search [N]."""
+    max_torque: float = 1.0
+    """Upper end of the torque search [N m]."""
+    steps: int = 6
+    """Bisection steps (resolution max / 2**steps)."""
+
+
+def _wrench(direction: str, magnitude: float, knife_rot: np.ndarray) -> np.ndarray:
+    sign = 1.0 if direction[0] == "+" else -1.0
+    out = np.zeros(6)
+    if direction.endswith("_N"):
+        out["xyz".index(direction[1])] = sign * magnitude
+    else:
+        out[3:] = sign * magnitude * knife_rot[:, "xyz".index(direction[2])]
+    return out
+
+
+def survives(ep, snap: tuple, direction: str, magnitude: float, settings: DisturbanceSettings) -> dict:
+    """One trial from the held state `snap`: does the knife come back after the pulse?"""
+    s = settings
+    ep.restore(snap)
+    n0, observer = ep.log.n, ep.observer
+    ep.observer = None
+    body = ep.scene.knife_body_id
+    ref_p, ref_R = ep.knife_in_palm()
+    target = ep.palm_target
+    dt = ep.model.opt.timestep
+    for _ in range(round(s.pulse / dt)):
+        ep.data.xfrc_applied[body] = _wrench(direction, magnitude, ep.data.xmat[body].reshape(3, 3))
+        ep.tick("hold_present", target)
+    ep.data.xfrc_applied[body] = 0.0
+    for _ in range(round(s.recover / dt)):
+        ep.tick("hold_present", target)
+    p, R = ep.knife_in_palm()
+    moved = float(np.linalg.norm(p - ref_p))
+    turned = float(np.degrees(np.linalg.norm(Rotation.from_matrix(R @ ref_R.T).as_rotvec())))
+    touching = bool(ep.reading.tactile_normal_force.sum() > 0.0)
+    ep.log.n, ep.observer = n0, observer
+    ep.restore(snap)
+    return {"ok": touching and moved <= s.tol_m and turned <= s.tol_deg, "moved_m": moved, "turned_deg": turned}
+
+
+def disturbance_limits(ep, settings: DisturbanceSettings = DisturbanceSettings()) -> dict:
+    """Per direction the largest magnitude survived (bisection), with the search's resolution.
+    A direction whose upper end is survived reports that end (a lower bound)."""
+    s = settings
+    snap = ep.snapshot()
+    limits: dict[str, float] = {}
+    capped: list[str] = []
+    for d in DIRECTIONS:
+        hi = s.max_force if d.endswith("_N") else s.max_torque
+        if survives(ep, snap, d, hi, s)["ok"]:
+            limits[d] = hi
+            capped.append(d)
+            continue
+        lo = 0.0
+        for _ in range(s.steps):
+            mid = 0.5 * (lo + hi)
+            if survives(ep, snap, d, mid, s)["ok"]:
+                lo = mid
+            else:
+                hi = mid
+        limits[d] = lo
+    return {"disturbance_limits": limits, "disturbance_capped": capped,
+            "disturbance_resolution": {"N": s.max_force / 2**s.steps, "Nm": s.max_torque / 2**s.steps},
+            "disturbance_settings": {"pulse_s": s.pulse, "recover_s": s.recover, "tol_m": s.tol_m,
+                                     "tol_deg": s.tol_deg}}
+
+
+__all__ = ["DIRECTIONS", "DisturbanceSettings", "disturbance_limits", "survives"]
