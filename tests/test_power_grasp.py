@@ -76,3 +76,59 @@ def test_present_turn_ends_cutting_ready_and_spares_the_pinch_line():
     rv = present_turn(R, line)
     assert max(pose_error_deg(Rotation.from_rotvec(rv).as_matrix() @ R).values()) < 1e-6
     assert abs(np.degrees((R.T @ rv) @ line)) < 1.0
+
+
+def _state(ep):
+    import mujoco
+
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    out = np.empty(mujoco.mj_stateSize(ep.model, spec))
+    mujoco.mj_getState(ep.model, ep.data, out, spec)
+    return out
+
+
+def test_a_disturbance_trial_starts_from_and_returns_to_the_held_state_bit_for_bit(chef_phase2):
+    from knifegrip.sim.disturbance import DisturbanceSettings, survives
+
+    ep = chef_phase2[1].episode
+    snap, before, rows = ep.snapshot(), _state(ep), ep.log.n
+    first = survives(ep, snap, "-z_N", 1.0, DisturbanceSettings())
+    assert np.array_equal(_state(ep), before) and ep.log.n == rows and not ep.data.xfrc_applied.any()
+    assert survives(ep, snap, "-z_N", 1.0, DisturbanceSettings()) == first
+
+
+def test_the_trial_tells_a_held_knife_from_a_knocked_out_one(chef_phase2):
+    from knifegrip.sim.disturbance import DisturbanceSettings, survives
+
+    ep = chef_phase2[1].episode
+    snap = ep.snapshot()
+    assert survives(ep, snap, "+x_N", 0.0, DisturbanceSettings())["ok"]
+    knocked = survives(ep, snap, "-z_N", 20.0, DisturbanceSettings())
+    assert not knocked["ok"] and (knocked["moved_m"] > 0.01 or knocked["turned_deg"] > 10.0)
+
+
+def test_bisection_brackets_each_direction_within_its_resolution(monkeypatch):
+    from knifegrip.sim import disturbance
+
+    true_limit = {d: 0.3 + 0.7 * k for k, d in enumerate(disturbance.DIRECTIONS)}
+    calls = []
+
+    def fake(ep, snap, direction, magnitude, settings):
+        calls.append((direction, magnitude))
+        return {"ok": magnitude <= true_limit[direction]}
+
+    monkeypatch.setattr(disturbance, "survives", fake)
+
+    class Ep:
+        def snapshot(self):
+            return None
+
+    s = disturbance.DisturbanceSettings(max_force=5.0, max_torque=2.0, steps=6)
+    out = disturbance.disturbance_limits(Ep(), s)
+    for d, value in out["disturbance_limits"].items():
+        top = s.max_force if d.endswith("_N") else s.max_torque
+        if true_limit[d] >= top:
+            assert value == top and d in out["disturbance_capped"]
+        else:
+            step = top / 2**s.steps
+            assert value <= true_limit[d] < value + step + 1e-12 and d not in out["disturbance_capped"]

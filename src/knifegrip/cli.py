@@ -81,6 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="recorded in the report (the episode is deterministic)")
     p.add_argument("--phases", choices=("pivot", "settle", "all"), default=None,
                    help="pivot: approach, pinch and pivot (phase 1, default); settle: only let the knife settle; all: phase 1 + phase 2 (wrap, cage, release, lift, present, hold)")
+    p.add_argument("--disturbance", action=argparse.BooleanOptionalAction, default=None,
+                   help="with --phases all: the disturbance test after the hold (12 pulse directions, default on)")
     p.add_argument("--squeeze", type=float, default=None, help="per-finger squeeze [N] (default: inside the squeeze window)")
     p.add_argument("--knife-yaw", type=float, default=None, help="heading of the knife on the board [deg] (default 0)")
     p.add_argument("--knife-offset", type=float, nargs=2, default=None, metavar=("DX", "DY"),

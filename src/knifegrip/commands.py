@@ -149,7 +149,7 @@ def _run_with_progress(scenario: Scenario, out: Path, view_speed: float | None) 
 RUN_FLAGS = {"knife": "knife", "mu": "mu", "mu_board": "mu_board", "eta": "eta", "seed": "seed",
              "phases": "phases", "squeeze": "squeeze_N", "knife_yaw": "knife_yaw_deg",
              "knife_offset": "knife_offset_m", "tip_slip_limit": "limits.tip_slip_m",
-             "video": "outputs.video", "camera": "outputs.camera"}
+             "video": "outputs.video", "camera": "outputs.camera", "disturbance": "disturbance"}
 """`knifegrip run` flag (argparse dest) -> the scenario key it overrides."""
 
 

@@ -129,6 +129,10 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
                   "release_attempt": grasp.release_attempt, **grasp.metrics}
         if success and not grasp.success:
             success, reason = False, f"phase 2: {grasp.reason}"
+        if grasp.success and scenario.disturbance:
+            from knifegrip.sim.disturbance import disturbance_limits  # noqa: PLC0415
+
+            phase2.update(disturbance_limits(grasp.episode))
         result.sim_s = float(result.extra["state"]["data"].time)
     phases = [{"name": p.name, "success": p.success, "t_start": p.t_start, "t_end": p.t_end, "reason": p.reason}
               for p in records]

@@ -206,6 +206,8 @@ class Scenario(_Section):
     """Per-finger squeeze [N]; unset: chosen inside the squeeze window."""
     phases: Literal["pivot", "settle", "all"] = "pivot"
     """How far the episode runs: settle only, phase 1 (pivot), or phase 1 + phase 2 (all)."""
+    disturbance: bool = True
+    """With phases = "all" and a held knife: the disturbance test after the hold (issue 4, step 8)."""
     seed: Annotated[int, Field(ge=0)] = 0
     """Recorded with the results (the episode is deterministic)."""
     timing: TimingScenario = TimingScenario()
