@@ -5,8 +5,11 @@ J2 with J1 coupled to it; the little finger then its metacarpal J5). The moving 
 advances at `speed`; the joint stops as soon as one of its descendant links senses the knife
 (tactile normal force > `touch`), it reaches its limit, or it is blocked (its target
 runs `stall` ahead of it); a joint closes only after the one that carries it has stopped, and
-only while none of its own descendant links touches. A stopped joint is held `squeeze / kp` past the angle it stopped at, so it
-presses with about `squeeze` [N m]. The closer only produces joint targets; the hand
+only while none of its own descendant links touches. A joint stopped by contact is held `squeeze / kp`
+past the angle it stopped at (it presses with about `squeeze` [N m]); with `force_law` its target
+then moves by `press_gain` (press_force − F) per second, F the normal force on its links, so it
+presses its links with `press_force` on average. Joints stopped at a limit or a block keep their
+position. The closer only produces joint targets; the hand
 controller holds them (PD plus bias compensation). It reads a `Reading` and nothing else.
 """
 
@@ -47,6 +50,13 @@ class WrapSettings:
     stall: float = 0.3
     """A joint lagging its target by this much is blocked (by a link other than the knife's,
     or a fixed neighbour) and stops where it is [rad]."""
+    force_law: bool = False
+    """After contact a joint's target integrates the force error of its links (below). Off by
+    default: on the chef it did not remove the chatter (decisions.md, phase 2)."""
+    press_force: float = 0.3
+    """Normal force on its links that a joint stopped by contact regulates to [N]."""
+    press_gain: float = 0.01
+    """Rate of its target per newton of force error [rad/(s N)]."""
 
 
 class WrapCloser:
@@ -59,6 +69,8 @@ class WrapCloser:
         self._stage = {f: 0 for f in fingers}
         self.stop_reason: dict[str, list[str]] = {f: [] for f in fingers}
         self._last: float | None = None
+        self.pressing: set[int] = set()
+        """Columns of the joints stopped by contact (under the force law)."""
 
     @property
     def done(self) -> bool:
@@ -72,6 +84,11 @@ class WrapCloser:
         dt = 0.0 if self._last is None else reading.time - self._last
         self._last = reading.time
         touching = reading.tactile_normal_force > s.touch
+        for joints in self.fingers.values():
+            for j in joints:
+                if j.column in self.pressing:
+                    error = s.press_force - float(reading.tactile_normal_force[list(j.descendant_slots)].sum())
+                    self.targets[j.column] = min(self.targets[j.column] + s.press_gain * error * dt, j.upper)
         for finger, joints in self.fingers.items():
             k = self._stage[finger]
             if k >= len(joints):
@@ -81,6 +98,8 @@ class WrapCloser:
             if any(touching[list(joint.descendant_slots)]):
                 self.targets[joint.column] = min(q + s.squeeze / s.kp, joint.upper)
                 self.stop_reason[finger].append("contact")
+                if s.force_law:
+                    self.pressing.add(joint.column)
                 self._stage[finger] = k + 1
             elif q >= joint.upper - s.limit_margin:
                 self.targets[joint.column] = joint.upper
