@@ -132,3 +132,24 @@ def test_bisection_brackets_each_direction_within_its_resolution(monkeypatch):
         else:
             step = top / 2**s.steps
             assert value <= true_limit[d] < value + step + 1e-12 and d not in out["disturbance_capped"]
+
+
+def test_restoring_a_snapshot_replays_the_uninterrupted_episode_bit_for_bit(chef_phase2):
+    ep = chef_phase2[1].episode
+    rows = ep.log.n
+    ep.tick("hold_present", ep.palm_target)  # a plain step (other tests may have left a restored state)
+    snap = ep.snapshot()
+
+    def ten_ticks():
+        out = []
+        for _ in range(10):
+            ep.tick("hold_present", ep.palm_target)
+            out.append(np.concatenate([ep.data.qpos, ep.data.qvel, ep.data.ctrl, ep.reading.tactile_normal_force]))
+        return np.array(out)
+
+    straight = ten_ticks()
+    ep.restore(snap)
+    replay = ten_ticks()
+    ep.restore(snap)
+    ep.log.n = rows
+    assert np.array_equal(straight, replay)

@@ -150,6 +150,10 @@ class _Episode:
             "index_ff": R.T @ cmd.index_feedforward, "force": cmd.thumb_force,
         }
         self.hand_mode = "pinch"  # or "joints"
+        self._spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        self._pre_step = np.empty(mujoco.mj_stateSize(self.model, self._spec))
+        """The simulation state of the last tick, ctrl set, before its mj_step (for `snapshot`)."""
+        mujoco.mj_getState(self.model, self.data, self._pre_step, self._spec)
         self.joint_ref = reading.hand_q.copy()
         self.joint_gains = (2.0, 0.05)
 
@@ -233,6 +237,7 @@ class _Episode:
         log.n = k + 1
         if self.observer is not None:
             self.observer(self.data, phase, log, k)
+        mujoco.mj_getState(self.model, self.data, self._pre_step, self._spec)
         mujoco.mj_step(self.model, self.data)
         self.read()
 
@@ -262,17 +267,19 @@ class _Episode:
 
     # -- state save / restore (simulation and controllers) ------------------------------------
     def snapshot(self) -> tuple:
-        spec = mujoco.mjtState.mjSTATE_INTEGRATION
-        state = np.empty(mujoco.mj_stateSize(self.model, spec))
-        mujoco.mj_getState(self.model, self.data, state, spec)
+        """The episode now: the state before the last mj_step (restored by stepping it again, so
+        the sensors and contacts are the ones that step left, not those of a fresh mj_forward)
+        and the controllers' and the episode's own state."""
+        state = self._pre_step.copy()
         ctrl_state = [_attrs(o) for o in (self.pinch, self.arm)]
         mine = (self.palm_target, self.hand_mode, self.joint_ref.copy(), self.pinch.hold_ref.copy())
         return state, ctrl_state, mine
 
     def restore(self, snap: tuple) -> None:
         state, ctrl_state, mine = snap
-        mujoco.mj_setState(self.model, self.data, state, mujoco.mjtState.mjSTATE_INTEGRATION)
-        mujoco.mj_forward(self.model, self.data)
+        mujoco.mj_setState(self.model, self.data, state, self._spec)
+        mujoco.mj_step(self.model, self.data)
+        self._pre_step[:] = state
         for o, saved in zip((self.pinch, self.arm), ctrl_state):
             _set_attrs(o, saved)
         self.palm_target, self.hand_mode, ref, hold = mine
