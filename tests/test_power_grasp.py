@@ -50,3 +50,106 @@ def test_the_fallback_pinch_lifts_the_knife_clear_of_the_board_without_losing_it
     assert grasp.metrics["lift_height_m"] >= 0.10  # issue 4: lowest knife point 10 cm above the board
     assert grasp.metrics["lift_drift_m"] < 0.01 and grasp.metrics["lift_drift_deg"] < 10.0
     assert {"rh_C_thdistal", "rh_C_ffdistal"} <= set(grasp.metrics["lift_links"])
+
+
+def test_present_reaches_the_cutting_ready_pose_and_the_hold_keeps_it(chef_phase2):
+    _, grasp = chef_phase2
+    present = next(p for p in grasp.phases if p.name == "present")
+    assert present.success, present.reason  # within 1 cm / 10 deg of the palm since the lift began
+    assert grasp.metrics["present_pose_error_deg"] <= 10.0  # issue 4: vertical, edge down, spine level
+    assert abs(grasp.metrics["present_turn"]["about_pinch_line_deg"]) < 1.0  # the heading that spares ℓ
+    hold = next(p for p in grasp.phases if p.name == "hold_present")
+    assert hold.success, hold.reason
+    assert hold.t_end - hold.t_start >= 2.0 - 1e-9
+    assert grasp.metrics["hold_drift_m"] < 0.005 and grasp.metrics["hold_drift_deg"] < 3.0  # issue 4
+    assert grasp.metrics["min_board_gap_m"] >= 0.10
+    assert grasp.success and grasp.grasp_type == "fallback pinch"
+
+
+def test_present_turn_ends_cutting_ready_and_spares_the_pinch_line():
+    from scipy.spatial.transform import Rotation
+
+    from knifegrip.sim.power_grasp_episode import pose_error_deg, present_turn
+
+    R = Rotation.from_rotvec([0.4, -0.3, 0.2]).as_matrix()
+    line = np.array([0.0, -0.95, 0.31]) / np.linalg.norm([0.0, -0.95, 0.31])
+    rv = present_turn(R, line)
+    assert max(pose_error_deg(Rotation.from_rotvec(rv).as_matrix() @ R).values()) < 1e-6
+    assert abs(np.degrees((R.T @ rv) @ line)) < 1.0
+
+
+def _state(ep):
+    import mujoco
+
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    out = np.empty(mujoco.mj_stateSize(ep.model, spec))
+    mujoco.mj_getState(ep.model, ep.data, out, spec)
+    return out
+
+
+def test_a_disturbance_trial_starts_from_and_returns_to_the_held_state_bit_for_bit(chef_phase2):
+    from knifegrip.sim.disturbance import DisturbanceSettings, survives
+
+    ep = chef_phase2[1].episode
+    snap, before, rows = ep.snapshot(), _state(ep), ep.log.n
+    first = survives(ep, snap, "-z_N", 1.0, DisturbanceSettings())
+    assert np.array_equal(_state(ep), before) and ep.log.n == rows and not ep.data.xfrc_applied.any()
+    assert survives(ep, snap, "-z_N", 1.0, DisturbanceSettings()) == first
+
+
+def test_the_trial_tells_a_held_knife_from_a_knocked_out_one(chef_phase2):
+    from knifegrip.sim.disturbance import DisturbanceSettings, survives
+
+    ep = chef_phase2[1].episode
+    snap = ep.snapshot()
+    assert survives(ep, snap, "+x_N", 0.0, DisturbanceSettings())["ok"]
+    knocked = survives(ep, snap, "-z_N", 20.0, DisturbanceSettings())
+    assert not knocked["ok"] and (knocked["moved_m"] > 0.01 or knocked["turned_deg"] > 10.0)
+
+
+def test_bisection_brackets_each_direction_within_its_resolution(monkeypatch):
+    from knifegrip.sim import disturbance
+
+    true_limit = {d: 0.3 + 0.7 * k for k, d in enumerate(disturbance.DIRECTIONS)}
+    calls = []
+
+    def fake(ep, snap, direction, magnitude, settings):
+        calls.append((direction, magnitude))
+        return {"ok": magnitude <= true_limit[direction]}
+
+    monkeypatch.setattr(disturbance, "survives", fake)
+
+    class Ep:
+        def snapshot(self):
+            return None
+
+    s = disturbance.DisturbanceSettings(max_force=5.0, max_torque=2.0, steps=6)
+    out = disturbance.disturbance_limits(Ep(), s)
+    for d, value in out["disturbance_limits"].items():
+        top = s.max_force if d.endswith("_N") else s.max_torque
+        if true_limit[d] >= top:
+            assert value == top and d in out["disturbance_capped"]
+        else:
+            step = top / 2**s.steps
+            assert value <= true_limit[d] < value + step + 1e-12 and d not in out["disturbance_capped"]
+
+
+def test_restoring_a_snapshot_replays_the_uninterrupted_episode_bit_for_bit(chef_phase2):
+    ep = chef_phase2[1].episode
+    rows = ep.log.n
+    ep.tick("hold_present", ep.palm_target)  # a plain step (other tests may have left a restored state)
+    snap = ep.snapshot()
+
+    def ten_ticks():
+        out = []
+        for _ in range(10):
+            ep.tick("hold_present", ep.palm_target)
+            out.append(np.concatenate([ep.data.qpos, ep.data.qvel, ep.data.ctrl, ep.reading.tactile_normal_force]))
+        return np.array(out)
+
+    straight = ten_ticks()
+    ep.restore(snap)
+    replay = ten_ticks()
+    ep.restore(snap)
+    ep.log.n = rows
+    assert np.array_equal(straight, replay)
