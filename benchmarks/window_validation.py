@@ -321,6 +321,11 @@ def one(job: tuple[Case, float | None]) -> dict:
         out["window_normals"] = dataclasses.asdict(leaned)
         out["fit"] = [(g, settle_window(run, case, g).f_min_creep,
                        settle_window(run, case, g, handle_normals=True).f_min_creep) for g in FIT_GAINS]
+    elif squeeze is None:  # refused before lifting: the episode's own window is all there is
+        out["f_max_bare"] = math.nan
+        out["lean_deg"] = math.degrees(run.plan.pinch.lean) if run.plan is not None else math.nan
+        out["window_normals"] = dataclasses.asdict(window)
+        out["fit"] = []
     return out
 
 
