@@ -161,7 +161,8 @@ class RetimingResult:
     message: str
 
 
-def _solve(params: ContactForceParams, s: PathSamples, i: int) -> ContactForceSolution:
+def solve_at(params: ContactForceParams, s: PathSamples, i: int) -> ContactForceSolution:
+    """`solve_contact_forces` at sample i of `s`."""
     return solve_contact_forces(
         params,
         r0=s.r0[i],
@@ -180,7 +181,7 @@ def _first_failure(
     params: ContactForceParams, s: PathSamples, order: list[int]
 ) -> tuple[int, ContactForceSolution] | None:
     for i in order:
-        sol = _solve(params, s, i)
+        sol = solve_at(params, s, i)
         if not sol.feasible:
             return i, sol
     return None
@@ -208,7 +209,7 @@ def retime(
     if not ladder or ladder[0] < 1.0 or any(b <= a for a, b in zip(ladder, ladder[1:])):
         raise ParameterError(f"ladder = {ladder!r} must be strictly increasing and start at >= 1.")
     n = len(samples)
-    base = [_solve(params, samples, i) for i in range(n)]
+    base = [solve_at(params, samples, i) for i in range(n)]
     bad = tuple(i for i, sol in enumerate(base) if not sol.feasible)
     base_limiting = tuple(base[i].limiting for i in bad)
     # Try the samples that failed at scale 1 first: they are the likeliest to fail again.

@@ -49,9 +49,8 @@ from knifegrip.errors import KnifegripError, ParameterError
 from knifegrip.mechanics.contact_forces import (
     ContactForceParams,
     _cone_interval,  # the tested cone test of (3), shared rather than duplicated
-    solve_contact_forces,
 )
-from knifegrip.mechanics.retiming import PathSamples
+from knifegrip.mechanics.retiming import PathSamples, solve_at
 from knifegrip.planning.pivot_path import PivotPath
 
 Array = NDArray[np.float64]
@@ -233,18 +232,7 @@ def squeeze_lines(params: ContactForceParams, samples: PathSamples) -> SqueezeLi
     a = np.empty((n, 7))
     b = np.empty((n, 7))
     for i in range(n):
-        sol = solve_contact_forces(
-            params,
-            r0=samples.r0[i],
-            r1=samples.r1[i],
-            r2=samples.r2[i],
-            n1=samples.n1[i],
-            n2=samples.n2[i],
-            Q=samples.Q[i],
-            omega=samples.omega[i],
-            omega_dot=samples.omega_dot[i],
-            relative_spin=float(samples.relative_spin[i]),
-        )
+        sol = solve_at(params, samples, i)
         if sol.limiting == ("rank",):
             raise SqueezeWindowError(f"At t = {samples.t[i]:.4g} s: {sol.reason}")
         alpha = float(sol.f_star[1:4] @ samples.n1[i])

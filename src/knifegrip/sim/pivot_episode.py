@@ -488,7 +488,6 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     _log_angles(log, pivoted, past_k1, palm_rot_err, R1, x_w)
     # motion of the knife between the settled pose and the start of the pivot
     if plan is not None and pre_pivot_ref is not None:
-        t_pivot_start = phases[PHASES.index("pivot")].t_start
         i0, i1 = int(round(timing.settle / dt)), int(round(t_pivot_start / dt))
         knife_motion = _max_probe_motion(log, probes, mp.com, i0, i1)
     warnings = int(sum(w.number for w in data.warning))
