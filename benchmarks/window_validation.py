@@ -2,23 +2,27 @@
 
     .venv/bin/python benchmarks/window_validation.py table [--delta 0.15] [CASE ...] > table.md
     .venv/bin/python benchmarks/window_validation.py bisect [--points 10 --steps 5] [CASE ...] > bounds.md
-    .venv/bin/python benchmarks/window_validation.py windows [--gain 2 --margin-fraction 0.6] [CASE ...]
 
 A CASE is ``knife:mu:mu_board:eta`` (e.g. ``chef:1:0.05:0.005``); without any, the built-in list.
 
+What is validated are the **predicted bounds**: the squeezes at which the model predicts the pivot
+to fail, i.e. the window without the episode's safety margins (the full friction cone, kappa = 1,
+and f0 >= 0 on the board; `predicted_bounds`). The episode chooses its squeeze inside the narrower
+operating window (kappa = 0.8, f0 >= 0.1 f0(0)).
+
 ``table`` runs each case once at the episode's own squeeze, then with the squeeze forced to
-F_min (1 -+ delta) and F_max (1 -+ delta) of the window the episode predicts
-(`run.extra["window"]`), classifies every run by its failure mode and prints one markdown table.
-``bisect`` measures the bounds: a log-spaced scan from 0.5 F_min to 1.5 F_max, then bisection in
-log F where the mode changes from "falls out" (below) and to a board-support failure (above); it
-also fits the creep gain k_c and the board margin that would put the model's bounds there.
-``windows`` prints, without forced runs, the model's window as computed, with the handle's
-normals instead of l (`_handle_normals`), and with a recalibrated gain and board margin.
+F_min (1 -+ delta) and F_max (1 -+ delta) of the predicted bounds, classifies every run by its
+failure mode and prints one markdown table and a per-case verdict: a case meets issue 3's
+criterion when all four forced runs do as predicted (pass inside, fall out below F_min, lose the
+board above F_max). ``bisect`` measures the bounds: a log-spaced scan from 0.5 F_min to 1.5 F_max,
+then bisection in log F where the mode changes from "falls out" (below) and to a board-support
+failure (above); it also fits the creep gain k_c that would put the model's lower bound there.
 
 Modes, first that applies: "falls out" (the knife left the fingers, a pinching finger lost the
 handle for more than 10 ms, or a contact crept to within 0.5 mm of the face's edge); "point
 lifts" (the point rose more than 2 mm above p0 before the hand's touch); "f0 = 0" (the board
-lost the point for some ticks before the touch, the point within 2 mm: hops); "other" (another
+lost the point for more than 10 ms at a stretch before the touch, the point within 2 mm: hops;
+the judge's debounce, shorter zeros are the point's mesh vertices trading contact); "other" (another
 invariant of the issue broke); "sway" (only the slip limit broke: 5 mm at the default
 parameters, 10 mm elsewhere); "pass".
 
@@ -34,9 +38,7 @@ import argparse
 import dataclasses
 import math
 import sys
-from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
-from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 
 import mujoco
@@ -45,10 +47,8 @@ from scipy.optimize import brentq
 
 from knifegrip.geometry import mass_properties, point_p0, resolve_knife
 from knifegrip.mechanics.contact_forces import ContactForceParams
-import knifegrip.mechanics.squeeze_window as squeeze_window_module
 from knifegrip.mechanics.squeeze_window import (
     DEFAULT_CREEP_GAIN,
-    F0_MARGIN_FRACTION,
     SqueezeWindow,
     predicted_creep,
     squeeze_window,
@@ -229,10 +229,14 @@ def classify(run: PivotRun, metrics: dict, creep: dict, case: Case) -> tuple[str
         why += [f"contact lost {1000 * lost:.0f} ms"] if lost > CONTACT_LOSS else []
         why += [f"crept to {1000 * creep['edge_min_m']:.1f} mm of the edge"] if crept else []
         return "falls out", "; ".join(why)
+    # The board's support is lost as the judge counts it: f0 = 0 for longer than the pinch's
+    # contact-loss debounce, not single 2 ms zeros while the point stays on the board.
+    lost_board = metrics["board_contact_lost_s"]
     if "lifted" in run.reason or lift > LIFT:
-        return "point lifts", f"lift {1000 * lift:.1f} mm, f0 = 0 for {f0_zero_ms:.0f} ms"
-    if f0_zero_ms > 0:
-        return "f0 = 0", f"hops: f0 = 0 for {f0_zero_ms:.0f} ms, lift {1000 * lift:.1f} mm"
+        return "point lifts", f"lift {1000 * lift:.1f} mm, f0 = 0 for {f0_zero_ms:.0f} ms in all"
+    if lost_board > CONTACT_LOSS:
+        return "f0 = 0", (f"hops: f0 = 0 for {1000 * lost_board:.0f} ms at a stretch "
+                          f"({f0_zero_ms:.0f} ms in all), lift {1000 * lift:.1f} mm")
     ok, reason = judge(run, metrics, PivotLimits(tip_slip_m=case.slip_limit))
     if ok:
         return "pass", ""
@@ -245,47 +249,33 @@ UPPER_MODES = ("point lifts", "f0 = 0")
 """Modes of the board bound: board support lost."""
 
 
-@contextmanager
-def _handle_normals(n1_k: np.ndarray) -> Iterator[None]:
-    """What-if: the window model with the handle's inward normals R n_k at the contacts instead
-    of its own n1 = -n2 along l. The two differ by the pinch's lean (a tilted section of an oval
-    handle, `Pinch.lean`); the episode's desired forces and its thumb force use the handle's.
-    A diagnostic of this benchmark only: it swaps the module's sampler while the block runs."""
-    original = squeeze_window_module.pivot_path_samples
-
-    def sampler(path, t, *, inertia):
-        samples = original(path, t, inertia=inertia)
-        n1 = samples.n1 if not len(samples.t) else path.sample_many(samples.t).R @ n1_k
-        return dataclasses.replace(samples, n1=n1, n2=-n1)
-
-    squeeze_window_module.pivot_path_samples = sampler
-    try:
-        yield
-    finally:
-        squeeze_window_module.pivot_path_samples = original
-
-
 def settle_window(run: PivotRun, case: Case, creep_gain: float, *, f0_margin: float | None = None,
-                  handle_normals: bool = False) -> SqueezeWindow:
+                  kappa: float | None = None) -> SqueezeWindow:
     """The episode's window recomputed from its settle-time plan (bit for bit the episode's at
-    the default gain and margin), at another creep gain or board margin, or with the handle's
-    normals (see `_handle_normals`)."""
+    the defaults), at another creep gain, board margin or cone fraction kappa."""
     spec = resolve_knife(case.knife)
     mp = mass_properties(spec)
     settings = PivotSettings()
-    log = run.log
-    i = int(np.flatnonzero(log.t[: log.n] >= settings.timing.settle - 1e-9)[0])
-    R = log.R[i]
-    k_pos = log.c[i] - R @ mp.com
     pinch = run.plan.pinch
-    path = plan_pivot(R, k_pos, point_p0(spec), mp.com, pinch.p1, pinch.p2, phi=np.radians(settings.phi_deg),
-                      psi=run.psi, t01=settings.timing.t01, t12=settings.timing.t12)
-    params = ContactForceParams(mass=mp.mass, mu=case.mu, eta=case.eta, kappa=settings.kappa)
-    w = run.extra["window"]
-    # The episode passes the handle's normals since c4de2b3 (`handle_normals` is kept for the
-    # older what-if and now changes nothing).
-    return squeeze_window(params, path, inertia=mp.inertia, edge_margin=w.edge_margin,
+    log = run.log
+    i = int(np.searchsorted(log.t[: log.n], settings.timing.settle - 1e-9))
+    path = run.path  # a run refused at the settle keeps the path its window was computed on
+    if i < log.n:  # later the path is re-planned; the window is that of the settle-time plan
+        R = log.R[i]
+        k_pos = log.c[i] - R @ mp.com
+        path = plan_pivot(R, k_pos, point_p0(spec), mp.com, pinch.p1, pinch.p2, phi=np.radians(settings.phi_deg),
+                          psi=run.psi, t01=settings.timing.t01, t12=settings.timing.t12)
+    params = ContactForceParams(mass=mp.mass, mu=case.mu, eta=case.eta,
+                                kappa=settings.kappa if kappa is None else kappa)
+    return squeeze_window(params, path, inertia=mp.inertia, edge_margin=run.extra["window"].edge_margin,
                           creep_gain=creep_gain, f0_margin=f0_margin, normals=(pinch.n1, pinch.n2))
+
+
+def predicted_bounds(run: PivotRun, case: Case) -> SqueezeWindow:
+    """The squeezes at which the model predicts the pivot to fail: the window without the
+    episode's safety margins (the full friction cone, kappa = 1, and f0 >= 0 on the board).
+    The episode operates inside it, with kappa = 0.8 and a board margin of 0.1 f0(0)."""
+    return settle_window(run, case, DEFAULT_CREEP_GAIN, f0_margin=0.0, kappa=1.0)
 
 
 def one(job: tuple[Case, float | None]) -> dict:
@@ -311,21 +301,13 @@ def one(job: tuple[Case, float | None]) -> dict:
         "f0_min": metrics.get("f0_min_N", math.nan), "wall_s": run.wall_s, **creep,
         **load_ratios(run, case.mu),
     }
-    if squeeze is None and run.path is not None and not run.reason.startswith("refused"):
-        again = settle_window(run, case, DEFAULT_CREEP_GAIN)
-        if (again.f_min, again.f_max) != (window.f_min, window.f_max):
-            raise RuntimeError(f"{case.label}: the recomputed window differs from the episode's")
-        out["f_max_bare"] = settle_window(run, case, DEFAULT_CREEP_GAIN, f0_margin=0.0).f_max
-        out["lean_deg"] = math.degrees(run.plan.pinch.lean)
-        leaned = settle_window(run, case, DEFAULT_CREEP_GAIN, handle_normals=True)
-        out["window_normals"] = dataclasses.asdict(leaned)
-        out["fit"] = [(g, settle_window(run, case, g).f_min_creep,
-                       settle_window(run, case, g, handle_normals=True).f_min_creep) for g in FIT_GAINS]
-    elif squeeze is None:  # refused before lifting: the episode's own window is all there is
-        out["f_max_bare"] = math.nan
-        out["lean_deg"] = math.degrees(run.plan.pinch.lean) if run.plan is not None else math.nan
-        out["window_normals"] = dataclasses.asdict(window)
-        out["fit"] = []
+    if squeeze is None and run.plan is not None and run.psi is not None:
+        if run.path is not None:
+            again = settle_window(run, case, DEFAULT_CREEP_GAIN)
+            if (again.f_min, again.f_max) != (window.f_min, window.f_max):
+                raise RuntimeError(f"{case.label}: the recomputed window differs from the episode's")
+        out["predicted"] = dataclasses.asdict(predicted_bounds(run, case))
+        out["fit"] = [(g, settle_window(run, case, g, f0_margin=0.0, kappa=1.0).f_min_creep) for g in FIT_GAINS]
     return out
 
 
@@ -337,95 +319,102 @@ def _fmt(v: float | None, spec: str = ".2f") -> str:
     return "–" if v is None or not math.isfinite(v) else format(v, spec)
 
 
-def _expected(label: str, window: dict) -> str:
-    if label == "F_min(1−δ)":
-        return "falls out" if window["lower_limit"] in ("creep", "cone") else "?"
-    if label == "F_max(1+δ)":
-        return "point lifts / f0 = 0" if window["upper_limit"] == "f0" else "falls out"
+def _expected_at(f: float, bounds: dict) -> str:
+    """What the predicted bounds say happens at the squeeze f [N]."""
+    if not bounds["feasible"]:
+        return "no window"
+    if f < bounds["f_min"]:
+        return "falls out"
+    if f > bounds["f_max"]:
+        return "point lifts / f0 = 0" if bounds["upper_limit"] == "f0" else "falls out"
     return "pass"
 
 
-def _expected_at(f: float, window: dict) -> str:
-    """What a window predicts at the squeeze f [N]."""
-    if f < window["f_min"]:
-        return _expected("F_min(1−δ)", window)
-    if f > window["f_max"]:
-        return _expected("F_max(1+δ)", window)
-    return "pass"
+def _match(expected: str, mode: str) -> bool:
+    return mode == expected or (expected == "point lifts / f0 = 0" and mode in UPPER_MODES)
 
 
-def _match(expected: str, mode: str) -> str:
-    if mode == expected or (expected == "point lifts / f0 = 0" and mode in UPPER_MODES):
-        return "yes"
-    if expected == "pass" and mode == "sway":
-        return "partly (sway)"
-    return "**no**"
+def _bounds_text(b: dict, w: dict) -> str:
+    op = f"{w['f_min']:.2f}–{w['f_max']:.2f}" if w["feasible"] else "empty"
+    pred = f"{b['f_min']:.2f}–{b['f_max']:.2f}" if b["feasible"] else "empty"
+    return f"{pred} ({b['lower_limit']}/{b['upper_limit']}; operating {op})"
 
 
-def _window_text(r: dict) -> str:
-    w, v = r["window"], r["window_normals"]
-    return (f"{w['f_min']:.2f}–{w['f_max']:.2f} ({w['lower_limit']}/{w['upper_limit']}; "
-            f"f0 = 0 at {r['f_max_bare']:.2f}; edge {1000 * w['edge_margin']:.1f} mm; lean {r['lean_deg']:.1f}°: "
-            f"{v['f_min']:.2f}–{v['f_max']:.2f})")
-
-
-def _row(r: dict, label: str, window: str, expected: str, leaned: dict) -> str:
-    outcome = "success" if r["mode"] == "pass" else "fail"
+def _row(r: dict, label: str, bounds: dict, window: dict) -> str:
+    expected = _expected_at(r["squeeze"], bounds) if label != "chosen" else "pass"
     creep = " / ".join(_fmt(1000 * r[k], ".1f") for k in
                        ("creep_path_m", "creep_edge_m", "creep_law_m", "model_creep_unit_gain_m"))
     s = (f"{_fmt(r['s_thumb_meas'])} ({_fmt(r['s_thumb_des'])}) / "
          f"{_fmt(r['s_index_meas'])} ({_fmt(r['s_index_des'])})")
     mode = r["mode"] + (f": {r['detail']}" if r["detail"] else "")
-    return (f"| {r['case'].label} | {window} | {label} | {r['squeeze']:.2f} | {outcome} | {mode} | {expected} | "
-            f"{_match(expected, r['mode'])} | {_match(_expected_at(r['squeeze'], leaned), r['mode'])} | {creep} | {_fmt(1000 * r['edge_min_m'], '.1f')} | {s} | "
+    match = "yes" if _match(expected, r["mode"]) else "**no**"
+    return (f"| {r['case'].label} | {_bounds_text(bounds, window)} | {label} | {r['squeeze']:.2f} | {mode} | "
+            f"{expected} | {match} | {creep} | {_fmt(1000 * r['edge_min_m'], '.1f')} | {s} | "
             f"{_fmt(r['tip_slip_mm'], '.1f')} | {_fmt(r['f0_min'])} |")
 
 
 TABLE_HEAD = (
-    "| case | predicted window [N] | run | F [N] | outcome | mode | expected | match | match, handle normals | "
+    "| case | predicted bounds [N] | run | F [N] | mode | expected | match | "
     "creep path / to edge / law / model k_c=1 [mm] | edge left [mm] | s thumb / index, meas (des) | slip [mm] | "
     "f0 min [N] |\n"
-    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|"
 )
 TABLE_KEY = (
-    "Window: predicted [F_min, F_max] per finger (binding lower/upper bound; the squeeze where the "
-    "desired f0 reaches 0; the contact's distance to the face's edge; the pinch's lean, the angle between "
-    "l and the handle's normal, and the window the model gives with the handle's normals instead of l, "
-    "whose prediction the 'match, handle normals' column checks). Creep of the worse contact over "
-    "the handle from K1 to the hand's touch: measured path length / measured move toward the face's edge "
-    "/ MuJoCo's coupled law from the measured forces and spins / the window model at k_c = 1 from the "
-    "desired forces. Edge left: least distance of a contact to the face's edge. s: 95th percentile of "
-    "|f_t| / (μ f_n) in the pivot, measured (desired). Slip: the point on the board; f0 min: before the touch."
+    "Predicted bounds: the squeezes [F_min, F_max] per finger at which the model predicts failure (binding "
+    "lower/upper bound), i.e. the window without the episode's safety margins (full cone kappa = 1, "
+    "f0 >= 0), and the operating window the episode chooses in (kappa = 0.8, f0 >= 0.1 f0(0)). Creep of the "
+    "worse contact over the handle from K1 to the hand's touch: measured path length / measured move toward "
+    "the face's edge / MuJoCo's coupled law from the measured forces and spins / the window model at k_c = 1 "
+    "from the desired forces. Edge left: least distance of a contact to the face's edge. s: 95th percentile "
+    "of |f_t| / (mu f_n) in the pivot, measured (desired). Slip: the point on the board; f0 min: before the touch."
 )
+LABELS = ("F_min(1−δ)", "F_min(1+δ)", "F_max(1−δ)", "F_max(1+δ)")
 
 
 def table(cases: list[Case], delta: float) -> None:
+    """Each case at its own squeeze, then forced just outside and just inside each predicted bound."""
     with ProcessPoolExecutor(max_workers=WORKERS) as pool:
         chosen = list(pool.map(one, [(c, None) for c in cases]))
         jobs, labels = [], []
         for c, r in zip(cases, chosen):
-            w = r["window"]
-            for label, f in (("F_min(1−δ)", w["f_min"] * (1 - delta)), ("F_min(1+δ)", w["f_min"] * (1 + delta)),
-                             ("F_max(1−δ)", w["f_max"] * (1 - delta)), ("F_max(1+δ)", w["f_max"] * (1 + delta))):
+            b = r.get("predicted")
+            if b is None or not b["feasible"]:
+                continue
+            for label, f in zip(LABELS, (b["f_min"] * (1 - delta), b["f_min"] * (1 + delta),
+                                         b["f_max"] * (1 - delta), b["f_max"] * (1 + delta))):
                 jobs.append((c, f))
                 labels.append(label)
         forced = list(pool.map(one, jobs))
     print(f"δ = {delta:g}. {TABLE_KEY}\n")
     print(TABLE_HEAD)
-    windows = {r["case"]: _window_text(r) for r in chosen}
-    leaned = {r["case"]: r["window_normals"] for r in chosen}
+    info = {r["case"]: (r.get("predicted"), r["window"]) for r in chosen}
     rows = [(r, "chosen") for r in chosen] + list(zip(forced, labels))
-    rows.sort(key=lambda e: (cases.index(e[0]["case"]), e[0]["squeeze"]))
+    rows.sort(key=lambda e: (cases.index(e[0]["case"]), e[0]["squeeze"] if math.isfinite(e[0]["squeeze"]) else 0.0))
     for r, label in rows:
-        expected = "pass" if label == "chosen" else _expected(label, r["window"])
-        print(_row(r, label, windows[r["case"]], expected, leaned[r["case"]]), flush=True)
-    judged = [(r, lab) for r, lab in zip(forced, labels)]
-    hits = sum(_match(_expected(lab, r["window"]), r["mode"]) == "yes" for r, lab in judged)
-    hits_n = sum(_match(_expected_at(r["squeeze"], leaned[r["case"]]), r["mode"]) == "yes" for r, _ in judged)
+        bounds, window = info[r["case"]]
+        if bounds is None:
+            print(f"| {r['case'].label} | – | {label} | – | {r['mode']}: {r['detail']} | – | – | – | – | – | – | – |")
+            continue
+        print(_row(r, label, bounds, window), flush=True)
+    print("\nPer case (all four forced runs as predicted = the case meets the criterion):\n")
+    print("| case | predicted bounds [N] | " + " | ".join(LABELS) + " | meets |")
+    print("|---|---|" + "---|" * (len(LABELS) + 1))
+    met = 0
+    for c in cases:
+        bounds, window = info[c]
+        mine = [(r, lab) for r, lab in zip(forced, labels) if r["case"] == c]
+        if not mine:
+            print(f"| {c.label} | no window | " + " | ".join("–" for _ in LABELS) + " | – |")
+            continue
+        marks = ["yes" if _match(_expected_at(r["squeeze"], bounds), r["mode"]) else f"**{r['mode']}**"
+                 for r, _ in mine]
+        ok = all(m == "yes" for m in marks)
+        met += ok
+        print(f"| {c.label} | {_bounds_text(bounds, window)} | " + " | ".join(marks) + f" | {'yes' if ok else 'no'} |")
+    hits = sum(_match(_expected_at(r["squeeze"], info[r["case"]][0]), r["mode"]) for r in forced)
     wall = sum(r["wall_s"] for r in chosen + forced)
-    print(f"\nForced runs matching the prediction: {hits} of {len(judged)} "
-          f"({hits_n} of {len(judged)} against the window with the handle's normals). "
-          f"{len(chosen) + len(forced)} episodes, {wall:.0f} s of episode wall time.")
+    print(f"\nForced runs matching the prediction: {hits} of {len(forced)}; cases meeting the criterion: "
+          f"{met} of {len(cases)}. {len(chosen) + len(forced)} episodes, {wall:.0f} s of episode wall time.")
 
 
 # --------------------------------------------------------------------------- measured bounds
@@ -454,14 +443,14 @@ def _refine(case: Case, fails, inside: float, outside: float, steps: int, runs: 
 
 
 def _measure(job: tuple[Case, int, int]) -> dict:
-    """One case: its own run, a log scan from 0.5 F_min to 1.5 F_max, then bisection of the lower
-    transition (last 'falls out' to the first other mode) and of the upper one (from the first run
-    above it with neither failure to the next board-support failure). The upper bound is left
-    open when no run has neither failure (the measured window is empty)."""
+    """One case: its own run, a log scan from 0.5 F_min to 1.5 F_max of the predicted bounds, then
+    bisection of the lower transition (last 'falls out' to the first other mode) and of the upper
+    one (from the first run above it with neither failure to the next board-support failure). The
+    upper bound is left open when no run has neither failure (the measured window is empty)."""
     case, points, steps = job
     chosen = {**one((case, None)), "label": "chosen"}
-    w = chosen["window"]
-    lo, hi = 0.5 * w["f_min"], 1.5 * w["f_max"]
+    b = chosen.get("predicted") or chosen["window"]
+    lo, hi = 0.5 * b["f_min"], 1.5 * b["f_max"]
     grid = np.geomspace(lo, hi, points) if 0 < lo < hi < math.inf else np.geomspace(0.5, 20.0, points)
     runs = [one((case, float(f))) for f in grid]
     out = {"chosen": chosen, "runs": runs, "lower": None, "upper": None}
@@ -485,109 +474,67 @@ def _measure(job: tuple[Case, int, int]) -> dict:
 def bisect(cases: list[Case], points: int, steps: int) -> None:
     with ProcessPoolExecutor(max_workers=WORKERS) as pool:
         measured = list(pool.map(_measure, [(c, points, steps) for c in cases]))
-    print(f"Scan: {points} squeezes, log-spaced from 0.5 F_min to 1.5 F_max, then {steps} bisection steps in log F "
-          "on each transition: lower = 'falls out' below / anything else above, upper = no board-support failure "
-          "below / 'point lifts' or 'f0 = 0' above. k_c fit: the creep gain at which the model's creep bound "
-          "equals the measured lower bound (whatever the binding bound). f0 margin fit: the board "
-          "margin at which the model's F_max equals the measured upper bound.\n")
-    print("| case | predicted [F_min, F_max] [N] | with handle normals [N] | measured lower [N] | measured upper [N] | "
-          "lower / F_min | upper / F_max | k_c fit (handle normals) | f0 margin fit [N] (model's) | scan (F: mode) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print(f"Scan: {points} squeezes, log-spaced from 0.5 F_min to 1.5 F_max of the predicted bounds, then {steps} "
+          "bisection steps in log F on each transition: lower = 'falls out' below / anything else above, upper = "
+          "no board-support failure below / 'point lifts' or 'f0 = 0' above. k_c fit: the creep gain at which "
+          "the model's creep bound equals the measured lower bound.\n")
+    print("| case | predicted [F_min, F_max] [N] | measured lower [N] | measured upper [N] | lower / F_min | "
+          "upper / F_max | k_c fit | scan (F: mode) |")
+    print("|---|---|---|---|---|---|---|---|")
     for c, m in zip(cases, measured):
         r = m["chosen"]
-        w, v = r["window"], r["window_normals"]
+        b = r.get("predicted") or r["window"]
         lo, hi = m["lower"], m["upper"]
         f_lo = math.sqrt(lo[0] * lo[1]) if lo else math.nan
         f_hi = math.sqrt(hi[0] * hi[1]) if hi else math.nan
-        fit = _fit_gain([(g, f) for g, f, _ in r["fit"]], f_lo)
-        fit_n = _fit_gain([(g, f) for g, _, f in r["fit"]], f_lo)
-        # F_max is linear in the board margin m: F_max(m) = F_bare - m (F_bare - F_max(m0)) / m0.
-        m0 = w["f0_margin"]
-        margin = m0 * (r["f_max_bare"] - f_hi) / (r["f_max_bare"] - w["f_max"]) if w["upper_limit"] == "f0" else math.nan
+        fit = _fit_gain(r.get("fit", []), f_lo)
         scan = "; ".join(f"{s['squeeze']:.2f}: {s['mode']}" for s in sorted(m["runs"], key=lambda e: e["squeeze"]))
 
-        def bracket(b: tuple[float, float] | None) -> str:
-            return f"{math.sqrt(b[0] * b[1]):.2f} ({b[0]:.2f}–{b[1]:.2f})" if b else "–"
+        def bracket(x: tuple[float, float] | None) -> str:
+            return f"{math.sqrt(x[0] * x[1]):.2f} ({x[0]:.2f}–{x[1]:.2f})" if x else "–"
 
-        print(f"| {c.label} | {w['f_min']:.2f}–{w['f_max']:.2f} ({w['lower_limit']}/{w['upper_limit']}) | "
-              f"{v['f_min']:.2f}–{v['f_max']:.2f} ({v['lower_limit']}/{v['upper_limit']}) | {bracket(lo)} | "
-              f"{bracket(hi)} | {_fmt(f_lo / w['f_min'])} | {_fmt(f_hi / w['f_max'])} | {_fmt(fit)} ({_fmt(fit_n)}) | "
-              f"{_fmt(margin, '.3f')} ({m0:.3f}) | {scan} |", flush=True)
-    print("\nCreep bound F_min_creep [N] of the settle-time plan against k_c (with the handle's normals in "
-          "parentheses):\n")
+        print(f"| {c.label} | {_bounds_text(b, r['window'])} | {bracket(lo)} | {bracket(hi)} | "
+              f"{_fmt(f_lo / b['f_min'])} | {_fmt(f_hi / b['f_max'])} | {_fmt(fit)} | {scan} |", flush=True)
+    print("\nCreep bound F_min_creep [N] (kappa = 1, f0 >= 0) of the settle-time plan against k_c:\n")
     print("| case | " + " | ".join(f"k_c = {g:g}" for g in FIT_GAINS) + " |")
     print("|---|" + "---|" * len(FIT_GAINS))
     for c, m in zip(cases, measured):
-        print(f"| {c.label} | " + " | ".join(f"{_fmt(f)} ({_fmt(fn)})" for _, f, fn in m["chosen"]["fit"]) + " |")
+        print(f"| {c.label} | " + " | ".join(_fmt(f) for _, f in m["chosen"].get("fit", [])) + " |")
     print("\nEvery run of the scan and the refinement:\n")
     print(TABLE_HEAD)
     runs = sorted((s for m in measured for s in [m["chosen"], *m["runs"]]),
                   key=lambda e: (cases.index(e["case"]), e["squeeze"]))
-    windows = {m["chosen"]["case"]: _window_text(m["chosen"]) for m in measured}
-    leaned = {m["chosen"]["case"]: m["chosen"]["window_normals"] for m in measured}
+    info = {m["chosen"]["case"]: (m["chosen"].get("predicted") or m["chosen"]["window"], m["chosen"]["window"])
+            for m in measured}
     for s in runs:
-        print(_row(s, s.get("label", "scan"), windows[s["case"]], _expected_at(s["squeeze"], s["window"]), leaned[s["case"]]))
+        print(_row(s, s.get("label", "scan"), *info[s["case"]]))
     wall = sum(s["wall_s"] for s in runs)
     print(f"\n{len(runs)} episodes, {wall:.0f} s of episode wall time.")
 
 
-def windows(cases: list[Case], gain: float, margin_fraction: float) -> None:
-    """The model's window per case as the episode computes it, with the handle's normals, and
-    with those normals, creep gain `gain` and board margin `margin_fraction` f0(F = 0)."""
-    with ProcessPoolExecutor(max_workers=WORKERS) as pool:
-        chosen = list(pool.map(_variants, [(c, gain, margin_fraction) for c in cases]))
-    print(f"Model variants (no forced runs): as the episode computes it (k_c = {DEFAULT_CREEP_GAIN:g}, board margin "
-          f"{F0_MARGIN_FRACTION:g} f0(0)); with the handle's normals; with the handle's normals, k_c = {gain:g} and "
-          f"margin {margin_fraction:g} f0(0).\n")
-    print("| case | lean [°] | f0(0) [N] | as computed [N] | handle normals [N] | recalibrated [N] |")
-    print("|---|---|---|---|---|---|")
-    for c, (lean, f00, ws) in zip(cases, chosen):
-        text = [f"{w.f_min:.2f}–{w.f_max:.2f} ({w.lower_limit}/{w.upper_limit})" + ("" if w.feasible else ", empty")
-                for w in ws]
-        print(f"| {c.label} | {lean:.1f} | {f00:.3f} | " + " | ".join(text) + " |")
-
-
-def _variants(job: tuple[Case, float, float]) -> tuple[float, float, list[SqueezeWindow]]:
-    case, gain, fraction = job
-    run = run_pivot(case.scene(), PivotSettings())
-    base = run.extra["window"]
-    f0_zero = base.f0_margin / F0_MARGIN_FRACTION  # ContactForceParams.f0_min = 0: no floor
-    return math.degrees(run.plan.pinch.lean), f0_zero, [
-        settle_window(run, case, DEFAULT_CREEP_GAIN),
-        settle_window(run, case, DEFAULT_CREEP_GAIN, handle_normals=True),
-        settle_window(run, case, gain, f0_margin=fraction * f0_zero, handle_normals=True),
-    ]
-
-
 def _fit_gain(curve: list[tuple[float, float]], bound: float) -> float:
     """k_c at which the creep bound equals `bound` [N], interpolated in log-log on the curve."""
-    finite = [c for c in curve if math.isfinite(c[1])]
-    g = np.log([c[0] for c in finite])
-    f = np.array([c[1] for c in finite])
-    if not (math.isfinite(bound) and len(finite) >= 2 and f[0] <= bound <= f[-1]):
+    finite = [c for c in curve if math.isfinite(c[1]) and c[1] > 0]
+    if not (math.isfinite(bound) and len(finite) >= 2 and finite[0][1] <= bound <= finite[-1][1]):
         return math.nan
-    lf = np.log(f)
+    g = np.log([c[0] for c in finite])
+    lf = np.log([c[1] for c in finite])
     return float(np.exp(brentq(lambda x: np.interp(x, g, lf) - math.log(bound), g[0], g[-1])))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("mode", choices=("table", "bisect", "windows"))
+    parser.add_argument("mode", choices=("table", "bisect"))
     parser.add_argument("cases", nargs="*", help="knife:mu:mu_board:eta")
     parser.add_argument("--delta", type=float, default=0.15, help="table: relative offset from each bound")
     parser.add_argument("--points", type=int, default=10, help="bisect: squeezes of the scan")
     parser.add_argument("--steps", type=int, default=5, help="bisect: bisection steps per bound")
-    parser.add_argument("--gain", type=float, default=2.0, help="windows: creep gain of the recalibrated model")
-    parser.add_argument("--margin-fraction", type=float, default=0.6,
-                        help="windows: board margin of the recalibrated model, as a fraction of f0(F = 0)")
     args = parser.parse_intermixed_args()
     cases = [Case.parse(c) for c in (args.cases or CASES)]
     if args.mode == "table":
         table(cases, args.delta)
-    elif args.mode == "bisect":
-        bisect(cases, args.points, args.steps)
     else:
-        windows(cases, args.gain, args.margin_fraction)
+        bisect(cases, args.points, args.steps)
 
 
 if __name__ == "__main__":

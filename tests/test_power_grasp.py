@@ -7,6 +7,7 @@ import pytest
 
 from knifegrip.scenario import Scenario
 from knifegrip.sim.pivot_episode import run_pivot
+from knifegrip.sim.grasp_metrics import links_touching
 from knifegrip.sim.power_grasp_episode import GraspSettings, run_power_grasp
 from knifegrip.sim.scene import compile_scene
 
@@ -26,7 +27,11 @@ def test_wrap_touches_the_handle_with_ring_and_little_fingers_and_keeps_the_pinc
     assert wrap.success, wrap.reason
     links = grasp.metrics["wrap_links"]
     assert {"rh_C_thdistal", "rh_C_ffdistal"} <= set(links)
-    assert any(n.startswith("rh_C_rf") for n in links) and any(n.startswith("rh_C_lf") for n in links)
+    # The wrapped links chatter on the handle (0 and 4 N on alternate 2 ms ticks, docs/decisions.md),
+    # so a single tick can miss one: count the links touching in the wrap's last 20 ms.
+    last = grasp.log.rows("wrap")[-10:]
+    touched = {n for row in last for n in links_touching(grasp.episode, int(row))}
+    assert any(n.startswith("rh_C_rf") for n in touched) and any(n.startswith("rh_C_lf") for n in touched)
 
 
 def test_the_point_stays_on_the_board_through_the_wrap(chef_phase2):

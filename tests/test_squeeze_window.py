@@ -17,6 +17,7 @@ from knifegrip.geometry import (
 )
 from knifegrip.mechanics.contact_forces import ContactForceParams, solve_contact_forces
 from knifegrip.mechanics.squeeze_window import (
+    DEFAULT_CREEP_GAIN,
     SqueezeWindow,
     SqueezeWindowError,
     choose_squeeze,
@@ -178,13 +179,13 @@ def test_creep_bound_is_the_root_of_the_creep(chef):
     w = window(chef, 1.0, 0.005)
     assert w.lower_limit == "creep"
 
-    def creep(f: float, gain: float = 1.5) -> float:
+    def creep(f: float, gain: float = DEFAULT_CREEP_GAIN) -> float:
         return predicted_creep(params, path, f, inertia=inertia, creep_gain=gain, samples=N)
 
     assert creep(w.f_min_creep) == pytest.approx(EDGE, rel=1e-9)
     assert w.creep_at_fmin_m == pytest.approx(EDGE, rel=1e-9)
     assert creep(0.99 * w.f_min_creep) > EDGE > creep(1.01 * w.f_min_creep)
-    assert creep(3.0, gain=3.0) == pytest.approx(2.0 * creep(3.0), rel=1e-12)
+    assert creep(3.0, gain=2.0 * DEFAULT_CREEP_GAIN) == pytest.approx(2.0 * creep(3.0), rel=1e-12)
 
 
 def test_creep_matches_the_small_load_formula(chef):

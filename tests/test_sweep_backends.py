@@ -20,9 +20,9 @@ PIVOT = """
 seed = 3
 runs = 2
 [base]
-knife = "paring"
+knife = "chef"                # inside its squeeze window over the whole range: the pivot runs
 [axes]
-mu = { range = [0.8, 1.6] }
+mu = { range = [1.0, 2.0] }
 knife_yaw_deg = { range = [-10, 10] }
 """
 

@@ -55,7 +55,7 @@ from knifegrip.planning.pivot_path import PivotPath
 
 Array = NDArray[np.float64]
 
-DEFAULT_CREEP_GAIN: float = 1.5
+DEFAULT_CREEP_GAIN: float = 2.0
 """k_c [1]; pivot_findings.md measured 1-2 times the coupled-limit creep."""
 
 F0_MARGIN_FRACTION: float = 0.1
