@@ -56,7 +56,8 @@ from knifegrip.planning.pivot_path import PivotPath
 Array = NDArray[np.float64]
 
 DEFAULT_CREEP_GAIN: float = 2.0
-"""k_c [1]; pivot_findings.md measured 1-2 times the coupled-limit creep."""
+"""k_c [1]. pivot_findings.md measured 1-2 times the coupled-limit creep; bisection of the simulated
+lower bound fits 1.6-2.2 on four cases and 4-8 on three others (docs/window_validation.md)."""
 
 F0_MARGIN_FRACTION: float = 0.1
 """Default board margin, as a fraction of the smallest quasi-static f0 at zero squeeze [1].
