@@ -45,7 +45,7 @@ import mujoco
 import numpy as np
 from scipy.optimize import brentq
 
-from knifegrip.geometry import mass_properties, point_p0, resolve_knife
+from knifegrip.geometry import mass_properties, resolve_knife
 from knifegrip.mechanics.contact_forces import ContactForceParams
 from knifegrip.mechanics.squeeze_window import (
     DEFAULT_CREEP_GAIN,
@@ -263,7 +263,7 @@ def settle_window(run: PivotRun, case: Case, creep_gain: float, *, f0_margin: fl
     if i < log.n:  # later the path is re-planned; the window is that of the settle-time plan
         R = log.R[i]
         k_pos = log.c[i] - R @ mp.com
-        path = plan_pivot(R, k_pos, point_p0(spec), mp.com, pinch.p1, pinch.p2, phi=np.radians(settings.phi_deg),
+        path = plan_pivot(R, k_pos, run.extra["point_k"], mp.com, pinch.p1, pinch.p2, phi=run.extra["phi"],
                           psi=run.psi, t01=settings.timing.t01, t12=settings.timing.t12)
     params = ContactForceParams(mass=mp.mass, mu=case.mu, eta=case.eta,
                                 kappa=settings.kappa if kappa is None else kappa)

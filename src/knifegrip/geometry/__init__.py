@@ -12,7 +12,7 @@ from knifegrip.geometry.knife_spec import BladeSpec, HandleSpec, KnifeSpec, load
 from knifegrip.geometry.library import BUILTIN_KNIVES, resolve_knife
 from knifegrip.geometry.mass import MassProperties, mass_properties, part_mass_properties
 from knifegrip.geometry.pinch import Pinch, choose_pinch_pair, pinch_at
-from knifegrip.geometry.profile import KnifeProfile, handle_end, knife_profile, point_p0
+from knifegrip.geometry.profile import KnifeProfile, handle_end, knife_profile, pivot_point_candidates, point_p0
 from knifegrip.geometry.resting import RestingPose, rest_height, resting_pose
 from knifegrip.geometry.solids import KnifeSolid, knife_solids
 
@@ -46,6 +46,7 @@ __all__ = [
     "load_knife_file",
     "mass_properties",
     "part_mass_properties",
+    "pivot_point_candidates",
     "point_p0",
     "rest_height",
     "resolve_knife",

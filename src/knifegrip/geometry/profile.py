@@ -39,6 +39,7 @@ import numpy as np
 from knifegrip.geometry.knife_spec import KnifeSpec
 
 __all__ = [
+    "pivot_point_candidates",
     "KnifeProfile",
     "knife_profile",
     "tip_bezier",
@@ -114,11 +115,30 @@ def point_p0(spec: KnifeSpec) -> np.ndarray:
     """The knife's point p0 (3,) [m] in the knife frame (Sec. II-A).
 
     Pointed tip: where the straight edge meets the spine, (L_b, h_h/2 − τ·H_b, 0). Square tip: the
-    midpoint of the front edge, (L_b, h_h/2 − H_b/2, 0), which meets the board as a line
-    contact.
+    midpoint of the front edge, (L_b, h_h/2 − H_b/2, 0). Lying on its side, a square tip does not
+    touch the board along that edge: the handle, thicker than the blade, tilts it onto one corner,
+    whichever the pivot keeps down (`pivot_point_candidates`).
     """
     p = knife_profile(spec)
     return np.array([p.x_point, p.y_point, 0.0])
+
+
+def pivot_point_candidates(spec: KnifeSpec) -> np.ndarray:
+    """The points (k, 3) [m, knife frame] the knife can pivot about on the board, p0 first.
+
+    Pointed tip: p0 alone. Square tip: p0 (the front edge's midpoint), then its spine-side and
+    edge-side corners. Lying on its side, the knife rests on the handle and the front edge. The
+    pivot either keeps that edge flat on the board (then p0 is the support) or tilts it onto one
+    corner; which of these happens depends on the path (`knifegrip.planning.pivot_point`). Using
+    the midpoint as r0 in eq. (3) where the knife stands on a corner sets the finger loads wrong:
+    on the bread knife the index took 1.5 times its planned tangential load, and the window's
+    lower bound came out 1.6 times too low.
+    """
+    p0 = point_p0(spec)
+    if spec.blade.tip != "square":
+        return p0[None, :]
+    p = knife_profile(spec)
+    return np.array([p0, [p.x_point, p.y_spine, 0.0], [p.x_point, p.y_edge, 0.0]])
 
 
 def handle_end(spec: KnifeSpec) -> np.ndarray:

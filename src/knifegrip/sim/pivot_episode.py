@@ -32,11 +32,12 @@ from knifegrip.control.arm_controller import ArmController, ArmControllerConfig,
 from knifegrip.control.finger_controller import FingerCommand, FingerGains, FingertipPoint, PinchController
 from knifegrip.control.joint_hold import JointHold
 from knifegrip.control.sensing import as_slice
-from knifegrip.geometry import handle_end, mass_properties, point_p0
+from knifegrip.geometry import handle_end, mass_properties, pivot_point_candidates, point_p0
 from knifegrip.geometry import KnifeSpec, Pinch
 from knifegrip.geometry.vec3 import cross3
 from knifegrip.mechanics.contact_forces import ContactForceParams, solve_contact_forces
 from knifegrip.mechanics.squeeze_window import choose_squeeze, squeeze_window
+from knifegrip.planning.pivot_point import choose_pivot_point
 from knifegrip.planning.pivot_path import PivotPath, plan_pivot
 from knifegrip.planning.timing import quintic_profile
 from knifegrip.sim.episode_log import EpisodeLog
@@ -88,6 +89,9 @@ class PivotSettings:
     squeeze: float | None = None
     """Per-finger squeeze [N]; None: chosen inside the squeeze window."""
     phi_deg: float = 3.0
+    corner_phi_deg: float = 8.0
+    """phi of a pivot onto one corner of a square tip [deg] (measured at the defaults: nakiri
+    point slip 5.0 mm at 3°, 4.6 at 5°, 4.0 at 8°; bread 2.5 mm at 3°, 1.8 at 8°)."""
     psi_overshoot_deg: float = 0.5
     """How far past the handle's first touch of the hand the path goes [deg]."""
     behind_heel_fraction: float | None = None
@@ -245,11 +249,12 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     tactile_names = [model.geom(int(g)).name for g in sensors.layout.tactile_geoms]
     other_slots = np.array([k for k, n in enumerate(tactile_names) if n not in ("rh_C_thdistal", "rh_C_ffdistal")])
     failure = ""
-    point_k = point_p0(spec)  # once: the loop needs it every tick
+    point_k = point_p0(spec)  # once: the loop needs it every tick (the pivot point once planned)
     probes = np.array([point_k, handle_end(spec)])
     pre_pivot_ref = None
     knife_motion = 0.0
     psi = np.nan
+    pivot_phi = np.nan
     p0 = np.full(3, np.nan)
     R1 = np.eye(3)
     x_w = np.array([1.0, 0.0, 0.0])
@@ -305,8 +310,12 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 # Drive the pivot a little past the first touch so the handle seats on the hand.
                 psi = plan.geometry.psi + np.radians(settings.psi_overshoot_deg)
                 n1_k, n2_k = plan.pinch.n1, plan.pinch.n2
-                path = plan_pivot(k_rot, k_pos, point_k, mp.com, plan.pinch.p1, plan.pinch.p2,
-                                  phi=np.radians(settings.phi_deg), psi=psi, t01=timing.t01, t12=timing.t12)
+                # The point it pivots about: a square tip's front edge tilts onto one corner.
+                point_k, path, pivot_phi = choose_pivot_point(
+                    pivot_point_candidates(spec), k_rot, k_pos, mp.com, plan.pinch.p1, plan.pinch.p2,
+                    phi=np.radians(settings.phi_deg), psi=psi, t01=timing.t01, t12=timing.t12,
+                    corner_phi=np.radians(settings.corner_phi_deg))
+                probes = np.array([point_k, handle_end(spec)])
                 p0 = path.sample(0.0).p0.copy()
                 R1 = path.sample(path.t1).R.copy()
                 x_w = path.world_frame.rotation[:, 0].copy()
@@ -367,7 +376,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 if np.all(np.isfinite(measured)):
                     k_rot, k_pos = reading.knife_rot, reading.knife_pos
                     c1, c2 = ((m - k_pos) @ k_rot for m in measured)
-                    path = plan_pivot(k_rot, k_pos, point_k, mp.com, c1, c2, phi=np.radians(settings.phi_deg),
+                    path = plan_pivot(k_rot, k_pos, point_k, mp.com, c1, c2, phi=pivot_phi,
                                       psi=psi, t01=timing.t01, t12=timing.t12)
                     R1 = path.sample(path.t1).R.copy()
                     x_w = path.world_frame.rotation[:, 0].copy()
@@ -497,7 +506,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
         knife_motion_before_pivot_m=float(knife_motion), psi=float(psi), p0=p0,
         wall_s=_time.perf_counter() - wall0, sim_s=float(data.time), warnings=warnings,
         extra={"window": window_model, "psi_geometry": float(plan.geometry.psi) if plan else np.nan,
-               "stopped_at_touch_s": stop_at,
+               "stopped_at_touch_s": stop_at, "point_k": point_k,
+               "phi": pivot_phi if plan is not None else np.nan,
                # the live end state, for an episode that continues (phase 2): read, never rerun
                "state": {"data": data, "wiring": wiring, "pinch": pinch_ctrl, "arm": arm_ctrl,
                          "command": cmd, "palm_target": target, "truth": truth}},

@@ -1,0 +1,61 @@
+"""Which point of the knife stays on the board during the pivot (II-A), when there is a choice.
+
+A square tip meets the board along its front edge, and the pivot's turns may tilt that edge onto one
+corner. The path of II-A is planned about a fixed point p0 on the board. Planned about the wrong
+point, it would drive another candidate into the board. So each candidate is planned, and the
+first one whose path keeps every other candidate out of the board is taken.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from knifegrip.planning.pivot_path import PivotPath, plan_pivot
+
+SAMPLES = 41
+"""Path samples at which the other candidates' heights are checked [1]."""
+
+PENETRATION_TOLERANCE = 1e-4
+"""A candidate this far below the pivot point along the path still counts as out of the board [m]
+(the rest pose puts the front edge's points at the same height to within micrometres)."""
+
+
+def lowest_clearance(path: PivotPath, p0_k: np.ndarray, others_k: np.ndarray) -> float:
+    """Least height of the points `others_k` (k, 3) above p0 along the path [m] (inf if k = 0)."""
+    if len(others_k) == 0:
+        return float("inf")
+    R = path.sample_many(np.linspace(0.0, path.duration, SAMPLES)).R
+    heights = np.einsum("j,tjk,ik->ti", [0.0, 0.0, 1.0], R, others_k - p0_k)
+    return float(heights.min())
+
+
+def choose_pivot_point(candidates: ArrayLike, R0: ArrayLike, o0: ArrayLike, c_k: ArrayLike,
+                       p1_k: ArrayLike, p2_k: ArrayLike, *, phi: float, psi: float, t01: float,
+                       t12: float, corner_phi: float | None = None) -> tuple[np.ndarray, PivotPath, float]:
+    """The candidate (knife frame) to pivot about, its path and the phi it was planned with.
+
+    The first candidate whose path keeps the others above the board (within
+    PENETRATION_TOLERANCE) is taken; if none does, the one that keeps them highest. A front edge that
+    stays flat on the board admits all its points, so the first one listed, its midpoint, is taken.
+    A pivot onto another candidate (a corner) is planned with `corner_phi` when it is given.
+    """
+    points = np.atleast_2d(np.asarray(candidates, dtype=float))
+    chosen: tuple[float, int, PivotPath] | None = None
+    for i, p in enumerate(points):
+        path = plan_pivot(R0, o0, p, c_k, p1_k, p2_k, phi=phi, psi=psi, t01=t01, t12=t12)
+        clearance = lowest_clearance(path, p, np.delete(points, i, axis=0))
+        if clearance >= -PENETRATION_TOLERANCE:
+            chosen = (clearance, i, path)
+            break
+        if chosen is None or clearance > chosen[0]:
+            chosen = (clearance, i, path)
+    assert chosen is not None  # at least one candidate
+    _, i, path = chosen
+    if i > 0 and corner_phi is not None:
+        path = plan_pivot(R0, o0, points[i], c_k, p1_k, p2_k, phi=corner_phi, psi=psi, t01=t01, t12=t12)
+        return points[i].copy(), path, float(corner_phi)
+    return points[i].copy(), path, float(phi)
+
+
+__all__ = ["PENETRATION_TOLERANCE", "SAMPLES", "choose_pivot_point", "lowest_clearance"]
