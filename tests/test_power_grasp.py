@@ -24,8 +24,11 @@ def test_wrap_touches_the_handle_with_ring_and_little_fingers_and_keeps_the_pinc
     _, grasp = chef_phase2
     wrap = next(p for p in grasp.phases if p.name == "wrap")
     assert wrap.success, wrap.reason
-    links = grasp.metrics["wrap_links"]
-    assert {"rh_C_thdistal", "rh_C_ffdistal"} <= set(links)
+    assert {"rh_C_thdistal", "rh_C_ffdistal"} <= set(grasp.metrics["wrap_links"])
+    # the wrapped fingertips chatter (in contact on alternate ticks, decisions.md), so a single
+    # tick need not show them: the links touching in the wrap's last 0.1 s
+    rows = grasp.log.rows("wrap")[-50:]
+    links = {grasp.log.link_names[k] for k in np.flatnonzero((grasp.log.link_force[rows] > 0.01).any(axis=0))}
     assert any(n.startswith("rh_C_rf") for n in links) and any(n.startswith("rh_C_lf") for n in links)
 
 
@@ -153,3 +156,26 @@ def test_restoring_a_snapshot_replays_the_uninterrupted_episode_bit_for_bit(chef
     ep.restore(snap)
     ep.log.n = rows
     assert np.array_equal(straight, replay)
+
+
+def test_the_time_series_holds_phase_two_after_phase_one(chef_phase2, tmp_path):
+    from knifegrip.geometry import mass_properties
+    from knifegrip.report.plots import contact_timeline
+    from knifegrip.sim.episode_log import load_timeseries
+    from knifegrip.sim.grasp_timeseries import merge_logs
+    from knifegrip.sim.power_grasp_episode import PHASES2
+
+    pivot, grasp = chef_phase2
+    knife = Scenario(knife="chef").scene_config().knife
+    log = merge_logs(pivot.log, grasp.log, grasp.log.link_names, mass_properties(knife).com)
+    n1, n2 = pivot.log.n, grasp.log.n
+    assert log.n == n1 + n2 and log.phase_names == tuple(pivot.log.phase_names) + PHASES2
+    for name in pivot.log.fields:  # phase 1's rows are copied unchanged
+        assert np.array_equal(log[name][:n1], pivot.log[name][:n1], equal_nan=log[name].dtype.kind == "f")
+    assert np.array_equal(log.t[n1:n1 + n2], grasp.log.t[:n2])
+    assert np.array_equal(log["link_force"][n1:n1 + n2], grasp.log.link_force[:n2])
+    assert np.isnan(log["link_force"][:n1]).all()
+    assert log.thumb_contact[n1:n1 + n2].all()  # the thumb never leaves on the fallback route
+    ts = load_timeseries(log.save(tmp_path / "timeseries.npz", meta={"link_names": grasp.log.link_names}))
+    assert [name for name, _, _ in ts.phase_segments()][-1] == "hold_present"
+    assert contact_timeline(ts) is not None

@@ -7,8 +7,9 @@ What a run writes into its directory::
     report.json       the report (below)
     scenario.toml     the resolved scenario, defaults included (`scenario_to_toml`)
     scene.xml         the compiled scene as MJCF
-    timeseries.npz    every control tick (phase 1 only; `knifegrip.sim.episode_log`)
-    *.png             the plots (phase 1, unless outputs.plots is false)
+    timeseries.npz    every control tick (`knifegrip.sim.episode_log`; phases = "all" appends
+                      phase 2's rows, `knifegrip.sim.grasp_timeseries`)
+    *.png             the plots (unless outputs.plots is false)
     episode.mp4       the video, if outputs.video (`knifegrip.report.video`)
     final_grasp.png   the final state from outputs.camera, unless outputs.html is false
     report.html       one self-contained page of all of the above, unless outputs.html is false
@@ -120,11 +121,18 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     success, reason = judge(result, metrics, scenario.limits.to_limits())
     records = list(result.phases)
     phase2 = None
+    log = result.log
+    meta_extra: dict = {}
     if scenario.phases == "all" and result.success:
         from knifegrip.sim.power_grasp_episode import run_power_grasp  # noqa: PLC0415
 
         grasp = run_power_grasp(built, result, observer=observer)
         records += grasp.phases
+        from knifegrip.geometry import mass_properties  # noqa: PLC0415
+        from knifegrip.sim.grasp_timeseries import merge_logs  # noqa: PLC0415
+
+        log = merge_logs(result.log, grasp.log, grasp.log.link_names, mass_properties(knife).com)
+        meta_extra["link_names"] = grasp.log.link_names
         phase2 = {"success": grasp.success, "reason": grasp.reason, "grasp_type": grasp.grasp_type,
                   "release_attempt": grasp.release_attempt, **grasp.metrics}
         if success and not grasp.success:
@@ -136,7 +144,7 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
         result.sim_s = float(result.extra["state"]["data"].time)
     phases = [{"name": p.name, "success": p.success, "t_start": p.t_start, "t_end": p.t_end, "reason": p.reason}
               for p in records]
-    meta = {"knife": knife.name, "p0": result.p0.tolist(), "params": params}
+    meta = {"knife": knife.name, "p0": result.p0.tolist(), "params": params, **meta_extra}
     window = result.extra.get("window")
     report = {
         "success": success,
@@ -155,7 +163,7 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     if phase2 is not None:
         report["phase2"] = phase2
         metrics.update({k: phase2[k] for k in ("grasp_type", "phase2_knife_motion_m", "phase2_knife_motion_deg")})
-    return report, result.log, meta
+    return report, log, meta
 
 
 def _settle_report(built: Scene, params: dict, observer: TickObserver | None) -> dict:

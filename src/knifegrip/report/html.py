@@ -159,12 +159,12 @@ def write_html_report(report: dict, out_dir: Path) -> Path:
     Returns:
         The path of the page.
     """
-    from knifegrip.report.plots import PLOTS  # noqa: PLC0415 (matplotlib is slow to import; sweeps never need it)
+    from knifegrip.report.plots import PHASE2_PLOTS, PLOTS  # noqa: PLC0415 (matplotlib is slow to import; sweeps never need it)
 
     out_dir = Path(out_dir)
     plots = [{"name": name, "title": name.removesuffix(".png").replace("_", " "),
               "uri": _data_uri(out_dir / name, "image/png")}
-             for name in PLOTS if (out_dir / name).is_file()]
+             for name in (*PLOTS, *PHASE2_PLOTS) if (out_dir / name).is_file()]
     grasp = out_dir / FINAL_GRASP_PNG
     render_note = (report.get("final_grasp") or {}).get("error") or "no picture of the final state was rendered"
     page = _environment().get_template("report.html.j2").render(

@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from knifegrip.sim.episode_log import TimeSeries
+from knifegrip.sim.grasp_metrics import CONTACT_N
 
 DPI: int = 110
 FIGSIZE: tuple[float, float] = (8.0, 5.0)
@@ -136,6 +137,8 @@ def tip_slip(ts: TimeSeries, *, pivot_phase: str = PIVOT_PHASE) -> Figure | None
     if ref is None:
         return None
     d = (np.asarray(ts["tip"], dtype=float) - ts["tip"][ref]) * 1e3
+    if "board_gap" in ts:  # phase 2: leave out the ticks with the knife off the board (lifted)
+        d[np.asarray(ts["board_gap"], dtype=float) > 0.005] = np.nan
     where = f"first tick of {pivot_phase!r}" if _in_phase(ts, ref, pivot_phase) else "first sample"
     return _figure(ts, f"Knife point slip on the board (from its position at the {where})", [
         ("horizontal [mm]", [("√(dx²+dy²)", np.hypot(d[:, 0], d[:, 1]), {**_ACT, "color": "k"})]),
@@ -156,6 +159,57 @@ def arm_tracking(ts: TimeSeries) -> Figure | None:
     ])
 
 
+def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """Maximal runs of True in row order as (start, stop), stop exclusive."""
+    edges = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    return list(zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist()))
+
+
+def contact_timeline(ts: TimeSeries) -> Figure | None:
+    """Which hand link touches the knife when, one lane per link, the phases shaded.
+
+    Phase-2 rows use the per-link normal forces (`link_force` > 0.01 N); phase-1 rows, which
+    log no per-link force, the thumb / index / other-link flags. Rows in row order: after a
+    restored attempt (phase 2's release) the time runs back and its lane segments overlap."""
+    if "link_force" not in ts:
+        return None
+    names = list(ts.meta.get("link_names") or [])
+    force = np.asarray(ts["link_force"], dtype=float)
+    if force.ndim != 2 or force.shape[1] != len(names):
+        return None
+    phase1 = ~np.all(np.isfinite(force), axis=1)
+    touch = np.where(np.isfinite(force), force, 0.0) > CONTACT_N
+    flags = {"rh_C_thdistal": "thumb_contact", "rh_C_ffdistal": "index_contact"}
+    lanes: list[tuple[str, NDArray[np.bool_]]] = []
+    for k, name in enumerate(names):
+        lane = touch[:, k].copy()
+        if name in flags and flags[name] in ts:
+            lane |= phase1 & np.asarray(ts[flags[name]], dtype=bool)
+        if lane.any():
+            lanes.append((name.removeprefix("rh_C_"), lane))
+    if "palm_contact" in ts and (phase1 & np.asarray(ts["palm_contact"], dtype=bool)).any():
+        lanes.append(("other link (phase 1)", phase1 & np.asarray(ts["palm_contact"], dtype=bool)))
+    if not lanes:
+        return None
+    x, xlabel = _time(ts)
+    dt = float(np.median(np.diff(x))) if len(x) > 1 else 1.0
+    fig = Figure(figsize=(FIGSIZE[0], max(3.0, 1.2 + 0.3 * len(lanes))), dpi=DPI)
+    FigureCanvasAgg(fig)
+    fig.subplots_adjust(left=0.2, right=0.97, bottom=0.12, top=0.86)
+    ax = fig.subplots()
+    _shade_phases(ax, ts, x, label=True)
+    for row, (name, lane) in enumerate(lanes):
+        spans = [(x[a], x[b - 1] - x[a] + dt) for a, b in _runs(lane)]
+        ax.broken_barh(spans, (row - 0.35, 0.7), color=f"C{row % 10}")
+    ax.set_yticks(range(len(lanes)), [name for name, _ in lanes], fontsize=8)
+    ax.set_ylim(-0.6, len(lanes) - 0.4)
+    ax.invert_yaxis()
+    ax.set_xlabel(xlabel)
+    ax.grid(True, axis="x", alpha=0.3)
+    fig.suptitle(f"Contacts of the hand links with the knife (normal force > {CONTACT_N:g} N)")
+    return fig
+
+
 PLOTS: dict[str, Callable[[TimeSeries], Figure | None]] = {
     "contact_forces.png": contact_forces,
     "pivot_angle.png": pivot_angle,
@@ -164,19 +218,25 @@ PLOTS: dict[str, Callable[[TimeSeries], Figure | None]] = {
 }
 """File name -> the function drawing it."""
 
+PHASE2_PLOTS: dict[str, Callable[[TimeSeries], Figure | None]] = {
+    "contact_timeline.png": contact_timeline,
+}
+"""Plots of a log with phase 2's fields (`knifegrip.sim.grasp_timeseries`); others skip them."""
+
 
 def plot_timeseries(ts: TimeSeries, out_dir: Path) -> list[Path]:
     """Write every plot of :data:`PLOTS` that `ts` has fields for into `out_dir` (created if needed).
 
     Returns:
-        The paths written, in :data:`PLOTS` order; empty when the log has no rows.
+        The paths written, in :data:`PLOTS` then :data:`PHASE2_PLOTS` order; empty when the
+        log has no rows.
     """
     if ts.n == 0:
         return []
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
-    for name, draw in PLOTS.items():
+    for name, draw in {**PLOTS, **PHASE2_PLOTS}.items():
         fig = draw(ts)
         if fig is None:
             continue

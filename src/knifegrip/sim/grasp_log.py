@@ -13,6 +13,8 @@ class GraspLog:
 
     def __init__(self, n_ticks: int, n_links: int, phase_names: tuple[str, ...]) -> None:
         self.phase_names = phase_names
+        self.link_names: list[str] = []
+        """Names of the hand links, in the order of `link_force`'s columns."""
         self.n = 0
         self.t = np.zeros(n_ticks)
         self.phase = np.zeros(n_ticks, dtype=int)
@@ -36,7 +38,7 @@ class GraspLog:
     def grow(self, extra: int) -> None:
         """Make room for `extra` more rows."""
         for name, value in list(vars(self).items()):
-            if isinstance(value, np.ndarray):
+            if isinstance(value, np.ndarray) and value.shape[:1] == self.t.shape:
                 pad = np.zeros((extra, *value.shape[1:]), dtype=value.dtype)
                 setattr(self, name, np.concatenate([value, pad]))
 

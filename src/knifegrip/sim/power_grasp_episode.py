@@ -134,6 +134,7 @@ class _Episode:
         self.board = m.geom("board_surface").id
         self.knife_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == scene.knife_body_id]
         self.log = GraspLog(int(30.0 / m.opt.timestep), len(self.names), PHASES2)
+        self.log.link_names = list(self.names)
         self.phases: list[PhaseRecord] = []
         self._fromto = np.zeros(6)
         col = {j: k for k, j in enumerate(HAND_JOINTS)}
