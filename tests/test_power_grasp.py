@@ -36,7 +36,8 @@ def test_the_point_stays_on_the_board_through_the_wrap(chef_phase2):
     pivot, grasp = chef_phase2
     rows = grasp.log.rows("wrap")
     assert np.max(grasp.log.tip[rows, 2] - pivot.p0[2]) < 0.002
-    assert grasp.metrics["wrap_knife_motion_m"] < 0.02  # measured 8.0 mm (issue 4 asks 5 mm: not met yet)
+    assert grasp.metrics["wrap_knife_motion_m"] < 0.02  # measured 8.1 mm (issue 4 asks 5 mm: not met yet)
+    assert grasp.metrics["wrap_knife_motion_deg"] < 5.0  # measured 4.2 deg (6.9 at the pivot's squeeze)
 
 
 def test_cage_brings_xi_below_atan_mu(chef_phase2):
@@ -66,7 +67,10 @@ def test_present_reaches_the_cutting_ready_pose_and_the_hold_keeps_it(chef_phase
     assert hold.t_end - hold.t_start >= 2.0 - 1e-9
     assert grasp.metrics["hold_drift_m"] < 0.005 and grasp.metrics["hold_drift_deg"] < 3.0  # issue 4
     assert grasp.metrics["min_board_gap_m"] >= 0.10
-    assert grasp.success and grasp.grasp_type == "fallback pinch"
+    assert grasp.success and grasp.grasp_type == "fallback pinch-wrap"
+    # held by the pinch and the wrapped fingers (no palm: not the issue's power grasp)
+    fingers = {n[5:7] for n in grasp.metrics["power_grasp_links"]}
+    assert {"th", "ff"} <= fingers and len(fingers & {"mf", "rf", "lf"}) >= 2
 
 
 def test_present_turn_ends_cutting_ready_and_spares_the_pinch_line():

@@ -32,7 +32,7 @@ class DisturbanceSettings:
     """Upper end of the force search [N]."""
     max_torque: float = 1.0
     """Upper end of the torque search [N m]."""
-    steps: int = 6
+    steps: int = 8
     """Bisection steps (resolution max / 2**steps)."""
 
 

@@ -37,8 +37,9 @@ class GraspLog:
 
     def grow(self, extra: int) -> None:
         """Make room for `extra` more rows."""
+        rows = self.t.shape
         for name, value in list(vars(self).items()):
-            if isinstance(value, np.ndarray) and value.shape[:1] == self.t.shape:
+            if isinstance(value, np.ndarray) and value.shape[:1] == rows:
                 pad = np.zeros((extra, *value.shape[1:]), dtype=value.dtype)
                 setattr(self, name, np.concatenate([value, pad]))
 

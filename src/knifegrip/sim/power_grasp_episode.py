@@ -49,8 +49,18 @@ class GraspSettings:
     """What phase 2 depends on besides the end state of phase 1."""
 
     wrap: WrapSettings = field(default_factory=WrapSettings)
-    wrap_timeout: float = 5.0
-    """[s]"""
+    wrap_timeout: float = 15.0
+    """[s] A finger that never touches closes J3 and J2 to their limits at `wrap.speed` (0.3
+    rad/s: 10.5 s, the little finger's J5 2.6 s more): at 5 s the paring and utility knives'
+    wraps timed out with the little finger still closing."""
+    wrap_squeeze: float | None = 10.0
+    """Thumb normal force from the start of the wrap on [N], ramped over `wrap_squeeze_ramp`
+    (None: the pivot's last squeeze). The pivot chose a squeeze whose torsional friction 2 eta F
+    lets gravity turn the knife in the pinch about its line; once the pivot is over that is the
+    knife's weak axis, so phase 2 squeezes harder. Chef: the wrap's turn 6.9 -> 4.2 deg (the
+    point's slide on the board, 8.1 mm, is unchanged); 6 and 8 N lost the knife in the lift."""
+    wrap_squeeze_ramp: float = 1.5
+    """[s] Chef: 0.3 s turned the knife 4.7 deg in the wrap, 1.5 s 4.2 deg."""
     cage_margin_deg: float = 5.0
     """ξ is brought this far below atan μ [deg]."""
     cage_duration: float = 1.5
@@ -78,13 +88,16 @@ class GraspSettings:
     """Thumb normal force for the lift and after [N] (raised after the pivot, whose upper bound
     2 eta F < tau_g no longer applies; grasp_findings.md). Chef: 6-10 N let the knife turn 10 deg
     in the hand within 1 s of the lift, 12 N lifted it with 8.3 deg, 14 N with 6.0 deg."""
-    lift_wrap_torque: float = 0.03
-    """Torque the wrapped joints of fingers 3-5 press with from the lift on [N m] (unless opened)."""
-    wrap_open: float = 0.3
-    """The wrapped joints of fingers 3-5 open by this before the lift [rad]; 0 keeps the wrap.
-    On the chef the wrapped fingertips chattered on the handle's faces and rolled the knife
-    about its long axis in the pinch (10 deg within 1 s of the lift at 0.03-0.3 N m); opened,
-    the pinch carries the knife: a fallback, labelled "fallback pinch"."""
+    lift_wrap_torque: float = 0.2
+    """Torque the wrapped joints of fingers 3-5 press with from the tighten on [N m] (unless
+    opened). Chef (squeeze 10 N in the wrap): 0.1 N m held every disturbance but +rx at the
+    issue's targets (0.094 < 0.096 N m), 0.2 N m all twelve."""
+    wrap_open: float = 0.0
+    """The wrapped joints of fingers 3-5 open by this before the lift [rad]; 0 keeps the wrap
+    ("fallback pinch-wrap"), > 0 gives the "fallback pinch". With the pivot's squeeze in the
+    wrap the wrapped fingertips rolled the knife about its long axis in the pinch (10 deg
+    within 1 s of the lift at 0.03-0.3 N m) and only the opened pinch carried it; with
+    `wrap_squeeze` the wrap is kept."""
     tighten: float = 1.0
     """Ramp time of the squeeze and of the wrap torque (or opening) before the lift [s]."""
 
@@ -344,8 +357,12 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
     # wrap (III-A)
     closer = WrapCloser(wrap_joints(ep), ep.reading.hand_q, s.wrap)
     settle_until = [None]
+    f_pivot, t_wrap = ep._cmd_palm["force"], float(ep.data.time)
 
     def wrapped() -> str | None:
+        if s.wrap_squeeze is not None:
+            a = min((ep.data.time - t_wrap) / s.wrap_squeeze_ramp, 1.0)
+            ep._cmd_palm["force"] = f_pivot + a * (s.wrap_squeeze - f_pivot)
         ep.set_refs(closer.update(ep.reading))
         if closer.done and settle_until[0] is None:
             settle_until[0] = ep.data.time + s.dwell
