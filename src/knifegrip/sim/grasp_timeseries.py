@@ -20,7 +20,8 @@ from knifegrip.sim.grasp_metrics import CONTACT_N
 
 def merged_fields(n_links: int) -> dict[str, FieldSpec]:
     return {**TIMESERIES_FIELDS,
-            "link_force": FieldSpec((n_links,), "float64", "N", "normal force of the knife on each hand link (meta link_names); phase 2 only"),
+            "link_force": FieldSpec((n_links,), "float64", "N",
+                                    "normal force of the knife on each hand link (meta link_names); phase 2 only"),
             "board_gap": FieldSpec((), "float64", "m", "smallest knife-board distance; phase 2 only")}
 
 

@@ -528,17 +528,21 @@ def _try_release(ep: _Episode, hold_target) -> dict:
     palm_ref = ep.knife_in_palm()
     worst = [0.0, 0.0]
 
+    t_judge = t0 + s.release_duration + s.release_check - 1e-9
+
     def released() -> str | None:
         a = min((ep.data.time - t0) / s.release_duration, 1.0)
         ep.joint_ref[cols] = q0[cols] + a * (q_open[cols] - q0[cols])
         pos, rot = ep.knife_in_palm()
         worst[0] = max(worst[0], float(np.linalg.norm(pos - palm_ref[0])))
         worst[1] = max(worst[1], _rotation_deg(rot @ palm_ref[1].T))
-        if ep.data.time >= t0 + s.release_duration + s.release_check - 1e-9:
+        if ep.data.time >= t_judge and ep.reading.tactile_normal_force.sum() > 0.0:
             return "thumb and index released, the knife stayed in the hand"
         return None
 
     def kept() -> str:
+        if ep.data.time >= t_judge and ep.reading.tactile_normal_force.sum() <= 0.0:
+            return "the paper's release (III-C) failed: with thumb and index open no hand link touches the knife"
         if worst[0] > s.drop_m or worst[1] > s.drop_deg:
             return (f"the paper's release (III-C) failed: with thumb and index open the knife moved "
                     f"{1000 * worst[0]:.0f} mm / {worst[1]:.0f}° relative to the palm")
