@@ -195,9 +195,12 @@ def contact_timeline(ts: TimeSeries) -> Figure | None:
     dt = float(np.median(np.diff(x))) if len(x) > 1 else 1.0
     fig = Figure(figsize=(FIGSIZE[0], max(3.0, 1.2 + 0.3 * len(lanes))), dpi=DPI)
     FigureCanvasAgg(fig)
-    fig.subplots_adjust(left=0.2, right=0.97, bottom=0.12, top=0.86)
+    fig.subplots_adjust(left=0.2, right=0.97, bottom=0.12, top=0.76)
     ax = fig.subplots()
-    _shade_phases(ax, ts, x, label=True)
+    _shade_phases(ax, ts, x, label=False)
+    for name, start, stop in ts.phase_segments():  # many short phases: slanted names
+        ax.text(x[start], 1.01, name, transform=ax.get_xaxis_transform(), rotation=45,
+                ha="left", va="bottom", fontsize=7, clip_on=False)
     for row, (name, lane) in enumerate(lanes):
         spans = [(x[a], x[b - 1] - x[a] + dt) for a, b in _runs(lane)]
         ax.broken_barh(spans, (row - 0.35, 0.7), color=f"C{row % 10}")
@@ -206,7 +209,7 @@ def contact_timeline(ts: TimeSeries) -> Figure | None:
     ax.invert_yaxis()
     ax.set_xlabel(xlabel)
     ax.grid(True, axis="x", alpha=0.3)
-    fig.suptitle(f"Contacts of the hand links with the knife (normal force > {CONTACT_N:g} N)")
+    fig.suptitle(f"Contacts of the hand links with the knife (normal force > {CONTACT_N:g} N)", y=0.99)
     return fig
 
 
