@@ -135,7 +135,7 @@ class _Episode:
         self.sensors, self.robot = self.wiring.sensors, self.wiring.robot
         self.tick_offset = pivot.log.n
         spec = scene.config.knife
-        self.point_k = point_p0(spec)
+        self.point_k = pivot.extra.get("point_k", point_p0(spec))  # the point phase 1 pivoted about
         self.com_k = mass_properties(spec).com
         self.mu = scene.config.contact.mu
         m = self.model
