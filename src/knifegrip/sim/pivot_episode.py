@@ -363,7 +363,12 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             else:
                 ramp = quintic_profile(min(t - phase_start, timing.preload), timing.preload)[0]
                 force = ramp * squeeze
-                cmd = FingerCommand(p1, p2, n1, force, np.zeros(3), force * n2)
+                # The index (position control) pushes back with the squeeze the thumb's tactile
+                # pad feels, not the one commanded: the thumb's force error (0.5 N over 4.5 N) then
+                # no longer shoves the knife along ℓ against the index's spring, which on a
+                # near-frictionless board slid it 1.0-1.6 mm before the pivot (now 0.4-0.7 mm).
+                felt = float(reading.tactile_normal_force[pinch_ctrl.thumb.tactile_slot])
+                cmd = FingerCommand(p1, p2, n1, force, np.zeros(3), felt * n2)
             hand_tau = pinch_ctrl.joint_torques(reading, cmd, robot_updated=True)
             if name == "close" and t >= phase_start + timing.close - 1e-9:
                 begin("preload", t)
