@@ -5,45 +5,67 @@ import json
 import numpy as np
 import pytest
 
+import mujoco
+
 from knifegrip import bench
 from knifegrip.cli import main
-from knifegrip.geometry import resolve_knife
-from knifegrip.sim.scene import SceneConfig, compile_scene
+from knifegrip.scenario import Scenario
+from knifegrip.sim.pivot_episode import PHASES
 
 
 @pytest.fixture(scope="module")
 def recorded():
-    scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
-    return scene, bench._instrumented(scene)
+    return bench._instrumented(bench.scenario("chef"))
+
+
+def test_the_bench_runs_the_default_episode_of_knifegrip_run():
+    scen = bench.scenario("chef")
+    assert scen == Scenario(knife="chef", disturbance=False)
+    assert scen.phases == Scenario().phases  # follows the default, whatever it becomes
+    assert bench.scenario("chef", "all", True).disturbance and bench.scenario("chef", "all").phases == "all"
 
 
 def test_replaying_the_recorded_ctrl_retraces_the_episode(recorded):
     """The robot moves only through ctrl and nothing else writes the state: the open-loop replay
     of the episode's ctrl from its initial state ends in the same state, bit for bit."""
-    scene, inst = recorded
-    assert inst.recorder.n == inst.run.log.n
-    _, identical = bench._replay(scene, inst.recorder)
+    rec = recorded.recorder
+    assert rec.n == len(rec.tick_phase) and rec.n > 4000
+    assert rec.control[: rec.n].all() and not rec.restores  # phase 1: every step is a control tick
+    assert mujoco.mj_step is rec._step and mujoco.mj_setState is rec._set  # unwrapped after
+    _, identical = bench._replay(rec)
     assert identical
 
 
 def test_a_perturbed_ctrl_does_not_retrace(recorded):
-    scene, inst = recorded
-    rec = inst.recorder
+    rec = recorded.recorder
     rec.ctrl[rec.n // 2, 0] += 1e-9
     try:
-        _, identical = bench._replay(scene, rec)
+        _, identical = bench._replay(rec)
     finally:
         rec.ctrl[rec.n // 2, 0] -= 1e-9
     assert not identical
 
 
 def test_every_tick_is_split_into_controller_and_planning(recorded):
-    _, inst = recorded
-    n = inst.recorder.n
-    switches = int(np.count_nonzero(np.diff(inst.run.log.phase[:n])))
-    assert len(inst.controller_us) == n - 1 - switches
+    inst = recorded
+    phase = inst.recorder.tick_phase
+    switches = sum(a != b for a, b in zip(phase[:-1], phase[1:]))
+    assert len(inst.controller_us) == inst.recorder.n - 1 - switches
     assert np.all(inst.controller_us > 0)
-    assert set(inst.phase_us) == set(inst.run.log.phase_names)
+    assert list(inst.phase_us) == list(PHASES)
+    assert inst.report["success"] and inst.setup_s > 0 and inst.finish_s > 0
+
+
+def test_phase_2_is_recorded_with_its_restore_and_retraced():
+    """--phases all: phase 2 rewinds once (the paper's release is tried from a saved state);
+    the replay sets the same state at the same step and still ends bit for bit where the
+    episode ended."""
+    inst = bench._instrumented(bench.scenario("chef", "all"))
+    rec = inst.recorder
+    assert rec.restores and not rec.control[min(rec.restores)]  # the step after a restore has no tick
+    assert set(PHASES) < set(inst.phase_us)
+    _, identical = bench._replay(rec)
+    assert identical
 
 
 def test_compare_reports_speed_ups_both_ways():

@@ -1,33 +1,44 @@
 """`knifegrip bench`: what one episode costs, and how much of it is MuJoCo.
 
-In one process, after a warm-up, each repeat runs, interleaved:
+The episode is the one `knifegrip run` runs: ``run_scenario(Scenario(knife=...), out=None)``,
+the scenario's defaults (its ``phases``, today phase 1, "pivot"; ``--phases all`` adds phase 2
+through its public entry point, inside `run_scenario`), no video, no outputs written, and the
+disturbance search only with ``--disturbance``. In one process, after a warm-up, each repeat runs,
+interleaved:
 
-* **episode** (a): the default episode, ``run_pivot(compile_scene(SceneConfig(knife)),
-  PivotSettings())``, no observer, timed around the call;
-* **instrumented episode**: the same episode with ``mj_step`` wrapped (the runner's module
-  reference to ``mujoco`` is swapped for a proxy for the duration of the call) to time stamp
-  every step and record the ``ctrl`` sequence, the initial and the final integration state
-  (``mj_getState(..., mjSTATE_INTEGRATION)``). The time between the end of step k-1 and the start
-  of step k is the **controller** cost of tick k: sensing, robot model, arm and finger control,
-  desired forces, actuation, truth forces and logging, i.e. everything that is not physics.
-  Ticks where the phase changes also plan (the grasp plan at settle -> approach takes seconds);
-  they are counted as **planning**, not as controller ticks;
-* **physics** (b): the recorded ``ctrl`` sequence replayed open loop through ``mj_step`` from the
-  recorded initial state on fresh data; the simulation being deterministic, it retraces the
-  episode, which is checked (final integration states equal bit for bit);
+* **episode** (a): that call, timed around it, nothing watching;
+* **instrumented episode**: the same call with ``mujoco.mj_step`` and ``mujoco.mj_setState``
+  wrapped (the module attributes are swapped for the duration of the call, so every phase that
+  steps through ``mujoco.mj_step`` is seen, whichever file it lives in) and a tick observer (the
+  episode's public `TickObserver`) that names the phase of every control tick. Steps of the
+  episode's own `MjData` (the one the observer is given) are time stamped and their ``ctrl`` and
+  applied forces recorded, with the initial integration state (``mjSTATE_INTEGRATION``), every
+  state the episode restores (phase 2 rewinds once, from a saved state) and the final state. The
+  time between the end of step k-1 and the start of step k is the **controller** cost of tick k:
+  sensing, robot model, arm and finger control, desired forces, actuation, truth forces and
+  logging, i.e. everything that is not physics. Ticks where the phase changes also plan (the grasp
+  plan at settle -> approach takes a large fraction of a second), and steps after a restore or
+  without a control tick are the episode's bookkeeping: both are counted as **planning**, not as
+  controller ticks;
+* **physics** (b): the recorded ``ctrl`` sequence (with the restores and applied forces, if any)
+  replayed open loop through ``mj_step`` from the recorded initial state on fresh data; the
+  simulation being deterministic, it retraces the episode, which is checked (final integration
+  states equal bit for bit);
 * the desired-force solve (``solve_contact_forces`` at a pivot instant) and the placement solve
   (``PlacementSolver.solve`` of the grasp posture) on their own;
-* **logging**: writing every field of every row of the recorded time series into a fresh
+* **logging** (phase 1): writing every field of every row of the phase-1 time series into a fresh
   ``EpisodeLog`` by item assignment, as the runner does each tick, plus the judge's contact
   forces (``ContactTruth.forces``, timed on the episode's states in a second replay);
   ``log_fraction`` is their sum over ``episode_us_per_step``. The runner's few lines that derive
   logged values (point, centre of mass, contact flags) are not in it: see the component profile
   (benchmarks/profile_components.py).
 
-Per-step numbers exclude planning and set-up (``wire``, first reading): ``episode_us_per_step``
-is (episode wall - planning - set-up) / steps, and ``realtime_factor`` is the control loop's
-(simulated time / that loop time); ``realtime_factor_with_planning`` divides by the whole wall
-time. Each figure is the median over the repeats.
+Per-step numbers exclude planning, set-up (scene compilation, ``wire``, first reading: everything
+before the first step) and the finish (metrics, judge and report after the last step):
+``episode_us_per_step`` is (episode wall - planning - set-up - finish) / steps, and
+``realtime_factor`` is the control loop's (simulated time stepped / that loop time);
+``realtime_factor_with_planning`` divides by the whole wall time. Each figure is the median over
+the repeats.
 """
 
 from __future__ import annotations
@@ -56,9 +67,9 @@ FORCE_SOLVES = 2000
 HIGHER_IS_BETTER = {"realtime_factor", "realtime_factor_with_planning"}
 COMPARED = (
     "episode_us_per_step", "physics_us_per_step", "ratio", "realtime_factor", "realtime_factor_with_planning",
-    "controller_us_p50", "controller_us_p95", "controller_us_p99", "planning_s", "setup_s", "episode_wall_s",
-    "force_solve_us", "placement_solve_ms", "log_write_us_per_tick", "truth_forces_us_per_tick", "log_fraction",
-    "peak_rss_mb",
+    "controller_us_p50", "controller_us_p95", "controller_us_p99", "planning_s", "setup_s", "finish_s",
+    "episode_wall_s", "force_solve_us", "placement_solve_ms", "log_write_us_per_tick", "truth_forces_us_per_tick",
+    "log_fraction", "peak_rss_mb",
     "physics_in_episode_us_per_step",
 )
 
@@ -67,54 +78,114 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The bench's command-line options (shared by `knifegrip bench` and benchmarks/bench.py)."""
     p.add_argument("--repeats", type=int, default=5, help="timed repeats after the warm-up (>= 5 for the medians)")
     p.add_argument("--knife", default="chef", help="built-in knife name or a knife file (.toml)")
+    p.add_argument("--phases", choices=("pivot", "all"), default=None,
+                   help="the scenario's phases (default: that of `knifegrip run`, the scenario default)")
+    p.add_argument("--disturbance", action="store_true",
+                   help="with --phases all: include the disturbance search (off unless asked)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("--save", metavar="F.json", help="also write the JSON object to F.json")
     p.add_argument("--compare", nargs=2, metavar=("OLD.json", "NEW.json"),
                    help="print the speed-ups between two saved results (runs nothing)")
 
 
+def scenario(knife: str = "chef", phases: str | None = None, disturbance: bool = False):
+    """The scenario the bench runs: `knifegrip run`'s defaults, this knife, no outputs, no video,
+    the disturbance search only if asked."""
+    from knifegrip.scenario import Scenario  # noqa: PLC0415
+
+    fields: dict = {"knife": knife, "disturbance": disturbance}
+    if phases is not None:
+        fields["phases"] = phases
+    return Scenario(**fields)
+
+
 class _StepRecorder:
-    """Stands in for the `mujoco` module inside the runner: `mj_step` is timed and recorded."""
+    """Wraps `mujoco.mj_step` and `mujoco.mj_setState` while recording (see `_recording`): the
+    steps and restores of the episode's data are time stamped and recorded, others pass."""
 
-    def __init__(self, model: mujoco.MjModel, capacity: int) -> None:
-        self._step = mujoco.mj_step
-        size = mujoco.mj_stateSize(model, STATE)
-        self.ctrl = np.zeros((capacity, model.nu))
-        self.start = np.zeros(capacity)
-        self.end = np.zeros(capacity)
-        self.exit = np.zeros(capacity)
-        self.initial = np.zeros(size)
-        self.final = np.zeros(size)
+    def __init__(self) -> None:
+        self._step, self._set = mujoco.mj_step, mujoco.mj_setState
+        self.data: mujoco.MjData | None = None
+        self.model: mujoco.MjModel | None = None
         self.n = 0
+        self.ctrl = self.start = self.end = self.exit = None
+        self.control: np.ndarray | None = None
+        """Step k followed a control tick (the observer was called since step k-1)."""
+        self.tick_phase: list[str] = []
+        """Phase name of every step (that of the last control tick)."""
+        self.initial = self.final = None
+        self.restores: dict[int, np.ndarray] = {}
+        """Step index -> the integration state set just before that step."""
+        self.applied: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        """Step index -> (qfrc_applied, xfrc_applied) where they changed before that step."""
+        self._phase = ""
+        self._ticked = False
+        self._last_applied: tuple[np.ndarray, np.ndarray] | None = None
 
-    def __getattr__(self, name: str):
-        return getattr(mujoco, name)
+    def observe(self, data: mujoco.MjData, phase: str, log, tick: int) -> None:
+        if self.data is None:
+            self.data, self.model = data, None
+        self._phase, self._ticked = phase, True
+
+    def _grow(self, model: mujoco.MjModel) -> None:
+        cap = 4096 if self.ctrl is None else 2 * len(self.start)
+        old = self.n
+        ctrl = np.zeros((cap, model.nu))
+        arrays = [np.zeros(cap) for _ in range(3)]
+        control = np.zeros(cap, dtype=bool)
+        if self.ctrl is not None:
+            ctrl[:old] = self.ctrl[:old]
+            for new, cur in zip(arrays, (self.start, self.end, self.exit)):
+                new[:old] = cur[:old]
+            control[:old] = self.control[:old]
+        self.ctrl, (self.start, self.end, self.exit), self.control = ctrl, arrays, control
 
     def mj_step(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        if data is not self.data:
+            self._step(model, data)
+            return
         k = self.n
         if k == 0:
+            self.model = model
+            size = mujoco.mj_stateSize(model, STATE)
+            self.initial, self.final = np.zeros(size), np.zeros(size)
             mujoco.mj_getState(model, data, self.initial, STATE)
+        if self.ctrl is None or k == len(self.start):
+            self._grow(model)
+        applied = (data.qfrc_applied, data.xfrc_applied)
+        if self._last_applied is None or any(not np.array_equal(a, b) for a, b in zip(applied, self._last_applied)):
+            self._last_applied = tuple(a.copy() for a in applied)
+            if k > 0 or any(np.any(a) for a in applied):
+                self.applied[k] = self._last_applied
         t0 = time.perf_counter()
         self._step(model, data)
         t1 = time.perf_counter()
         self.ctrl[k] = data.ctrl
+        self.control[k] = self._ticked
+        self._ticked = False
+        self.tick_phase.append(self._phase)
         mujoco.mj_getState(model, data, self.final, STATE)
         self.start[k], self.end[k] = t0, t1
         self.n = k + 1
         self.exit[k] = time.perf_counter()
 
+    def mj_setState(self, model: mujoco.MjModel, data: mujoco.MjData, state, spec) -> None:  # noqa: N802
+        self._set(model, data, state, spec)
+        if data is self.data and self.n > 0:
+            full = np.zeros(mujoco.mj_stateSize(model, STATE))
+            mujoco.mj_getState(model, data, full, STATE)
+            self.restores[self.n] = full
+            self._last_applied = None  # the restored state brings its own applied forces
+
 
 @contextmanager
-def _recording(model: mujoco.MjModel, capacity: int) -> Iterator[_StepRecorder]:
-    from knifegrip.sim import pivot_episode  # noqa: PLC0415
-
-    recorder = _StepRecorder(model, capacity)
-    real = pivot_episode.mujoco
-    pivot_episode.mujoco = recorder
+def _recording() -> Iterator[_StepRecorder]:
+    recorder = _StepRecorder()
+    mujoco.mj_step, mujoco.mj_setState = recorder.mj_step, recorder.mj_setState
     try:
         yield recorder
     finally:
-        pivot_episode.mujoco = real
+        mujoco.mj_step, mujoco.mj_setState = recorder._step, recorder._set
 
 
 @dataclass
@@ -122,6 +193,7 @@ class _Instrumented:
     wall_s: float
     setup_s: float
     planning_s: float
+    finish_s: float
     controller_us: np.ndarray
     """Non-physics time of every regular tick [us]."""
     phase_us: dict[str, float]
@@ -129,52 +201,68 @@ class _Instrumented:
     step_us: float
     """Median time of one mj_step inside the episode [us]."""
     recorder: _StepRecorder
-    run: object
+    report: dict
 
 
-def _episode(scene) -> tuple[float, object]:
-    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: PLC0415
+def _run(scen, observer=None) -> dict:
+    from knifegrip.episode import run_scenario  # noqa: PLC0415
 
+    return run_scenario(scen, out=None, observer=observer)
+
+
+def _episode(scen) -> tuple[float, dict]:
     t0 = time.perf_counter()
-    run = run_pivot(scene, PivotSettings())
-    return time.perf_counter() - t0, run
+    report = _run(scen)
+    return time.perf_counter() - t0, report
 
 
-def _instrumented(scene) -> _Instrumented:
-    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: PLC0415
-
-    capacity = int(round(20.0 / scene.model.opt.timestep))
-    with _recording(scene.model, capacity) as rec:
+def _instrumented(scen) -> _Instrumented:
+    with _recording() as rec:
         t0 = time.perf_counter()
-        run = run_pivot(scene, PivotSettings())
+        report = _run(scen, observer=rec.observe)
         wall = time.perf_counter() - t0
     n = rec.n
-    if n == 0 or n != run.log.n:
-        raise RuntimeError(f"the step recorder saw {n} steps of a {run.log.n}-tick episode: "
-                           "run_pivot no longer steps through its module's mujoco.mj_step")
+    if n < 2:
+        raise RuntimeError(f"the step recorder saw {n} steps: the episode no longer steps through mujoco.mj_step")
     gap = 1e6 * (rec.start[1:n] - rec.exit[: n - 1])  # tick k = 1..n-1, without physics
-    phase = run.log.phase[:n]
-    switch = phase[1:] != phase[:-1]  # tick k starts a phase (its controller also planned)
-    regular = gap[~switch]
-    median = float(np.median(regular))
-    planning = float(np.sum(gap[switch] - median)) * 1e-6
+    phase = np.array(rec.tick_phase)
+    control = rec.control[:n]
+    restored = np.zeros(n, dtype=bool)
+    restored[[k for k in rec.restores if k < n]] = True
+    # regular: a control tick right after a control tick of the same phase, nothing restored
+    regular = control[1:] & control[:-1] & (phase[1:] == phase[:-1]) & ~restored[1:]
+    median = float(np.median(gap[regular]))
+    planning = float(np.sum(gap[~regular] - median)) * 1e-6
     setup = rec.start[0] - t0 - 1e-6 * median
-    names = run.log.phase_names
-    by_phase = {names[p]: float(np.median(gap[~switch & (phase[1:] == p)])) for p in np.unique(phase[1:])}
+    finish = t0 + wall - rec.exit[n - 1]
+    by_phase = {}
+    for name in dict.fromkeys(phase[1:][regular]):  # in order of appearance
+        by_phase[str(name)] = float(np.median(gap[regular & (phase[1:] == name)]))
     step = float(np.median(rec.end[:n] - rec.start[:n])) * 1e6
-    return _Instrumented(wall, setup, planning, regular, by_phase, step, rec, run)
+    return _Instrumented(wall, setup, planning, finish, gap[regular], by_phase, step, rec, report)
 
 
-def _replay(scene, rec: _StepRecorder) -> tuple[float, bool]:
-    """Open-loop replay of the recorded ctrl: seconds for all steps, and whether it retraced."""
-    model = scene.model
-    data = scene.make_data()
+def _replay(rec: _StepRecorder, each: Callable[[mujoco.MjData], None] | None = None) -> tuple[float, bool]:
+    """Open-loop replay of the recorded ctrl (and restores, applied forces): seconds for all
+    steps, and whether it retraced. `each(data)`, if given, is called before every step (its
+    time is included)."""
+    model = rec.model
+    data = mujoco.MjData(model)
     mujoco.mj_setState(model, data, rec.initial, STATE)
-    ctrl, step = rec.ctrl, mujoco.mj_step
+    ctrl, step, n = rec.ctrl, mujoco.mj_step, rec.n
+    events = sorted(set(rec.restores) | set(rec.applied))
+    bounds = [0, *[k for k in events if 0 < k < n], n]
     t0 = time.perf_counter()
-    for k in range(rec.n):
-        data.ctrl[:] = ctrl[k]
-        step(model, data)
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        if a in rec.restores:
+            mujoco.mj_setState(model, data, rec.restores[a], STATE)
+        if a in rec.applied:
+            data.qfrc_applied[:], data.xfrc_applied[:] = rec.applied[a]
+        for k in range(a, b):
+            data.ctrl[:] = ctrl[k]
+            if each is not None:
+                each(data)
+            step(model, data)
     wall = time.perf_counter() - t0
     final = np.zeros_like(rec.final)
     mujoco.mj_getState(model, data, final, STATE)
@@ -186,18 +274,16 @@ def _truth_cost(scene, rec: _StepRecorder) -> float:
     states, from a second replay (only the truth calls are timed)."""
     from knifegrip.sim.truth import ContactTruth  # noqa: PLC0415
 
-    model = scene.model
-    data = scene.make_data()
-    mujoco.mj_setState(model, data, rec.initial, STATE)
-    truth = ContactTruth(model, scene.knife_body_id)
-    spent = 0.0
-    for k in range(rec.n):
-        data.ctrl[:] = rec.ctrl[k]
+    truth = ContactTruth(rec.model, scene.knife_body_id)
+    spent = [0.0]
+
+    def timed(data: mujoco.MjData) -> None:
         t0 = time.perf_counter()
         truth.forces(data)
-        spent += time.perf_counter() - t0
-        mujoco.mj_step(model, data)
-    return spent / rec.n
+        spent[0] += time.perf_counter() - t0
+
+    _replay(rec, timed)
+    return spent[0] / rec.n
 
 
 def _force_solve_case(scene, run) -> Callable[[], object]:
@@ -219,8 +305,8 @@ def _force_solve_case(scene, run) -> Callable[[], object]:
 def _placement_case(scene, run) -> Callable[[], object]:
     """The grasp posture's `PlacementSolver.solve`, from the knife pose the plan saw."""
     from knifegrip.geometry import mass_properties  # noqa: PLC0415
-    from knifegrip.sim.placement import PlacementSolver  # noqa: PLC0415
     from knifegrip.sim.pivot_episode import PHASES  # noqa: PLC0415
+    from knifegrip.sim.placement import PlacementSolver  # noqa: PLC0415
     from knifegrip.sim.ur10 import UR10_JOINTS  # noqa: PLC0415
 
     log, plan = run.log, run.plan
@@ -258,41 +344,45 @@ def _timed(fn: Callable[[], object], count: int) -> float:
     return (time.perf_counter() - t0) / count
 
 
-def measure(knife: str = "chef", repeats: int = 5, progress: Callable[[str], None] | None = None) -> dict:
+def measure(knife: str = "chef", repeats: int = 5, progress: Callable[[str], None] | None = None, *,
+            phases: str | None = None, disturbance: bool = False) -> dict:
     """Run the benchmark and return its result (see the module docstring)."""
-    from knifegrip.geometry import resolve_knife  # noqa: PLC0415
-    from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: PLC0415
+    from knifegrip.sim.pivot_episode import run_pivot  # noqa: PLC0415
+    from knifegrip.sim.scene import compile_scene  # noqa: PLC0415
 
     if repeats < 1:
         raise InputError(f"--repeats must be at least 1 (got {repeats}).")
     say = progress or (lambda _msg: None)
-    scene = compile_scene(SceneConfig(knife=resolve_knife(knife)))
+    scen = scenario(knife, phases, disturbance)
+    scene = compile_scene(scen.scene_config())
     say("warm-up")
-    warm = _instrumented(scene)
-    _replay(scene, warm.recorder)
-    force, placement = _force_solve_case(scene, warm.run), _placement_case(scene, warm.run)
+    warm = _instrumented(scen)
+    _replay(warm.recorder)
+    pivot = run_pivot(scene, scen.pivot_settings())  # phase 1 alone: the solves' inputs and its log
+    force, placement = _force_solve_case(scene, pivot), _placement_case(scene, pivot)
     _timed(force, 100)
     _timed(placement, 1)
-    _log_writes(warm.run)
-    n, sim_s = warm.recorder.n, float(warm.run.sim_s)
+    _log_writes(pivot)
+    n = warm.recorder.n
+    sim_s = n * float(scene.model.opt.timestep)
     rows: dict[str, list[float]] = {k: [] for k in COMPARED if k != "peak_rss_mb"}
     identical = True
     by_phase: dict[str, list[float]] = {}
     for r in range(repeats):
         say(f"repeat {r + 1}/{repeats}")
-        wall, run = _episode(scene)
-        inst = _instrumented(scene)
-        replay_s, same = _replay(scene, inst.recorder)
-        identical &= same and run.log.n == n
-        loop_s = wall - inst.planning_s - inst.setup_s
+        wall, report = _episode(scen)
+        inst = _instrumented(scen)
+        replay_s, same = _replay(inst.recorder)
+        identical &= same and inst.recorder.n == n and report["success"] == warm.report["success"]
+        loop_s = wall - inst.planning_s - inst.setup_s - inst.finish_s
         episode_us, physics_us = 1e6 * loop_s / n, 1e6 * replay_s / n
-        log_us = 1e6 * _log_writes(run) / n
+        log_us = 1e6 * _log_writes(pivot) / pivot.log.n
         truth_us = 1e6 * _truth_cost(scene, inst.recorder)
         for key, value in (
             ("episode_us_per_step", episode_us), ("physics_us_per_step", physics_us),
             ("ratio", episode_us / physics_us), ("realtime_factor", sim_s / loop_s),
             ("realtime_factor_with_planning", sim_s / wall), ("episode_wall_s", wall),
-            ("planning_s", inst.planning_s), ("setup_s", inst.setup_s),
+            ("planning_s", inst.planning_s), ("setup_s", inst.setup_s), ("finish_s", inst.finish_s),
             ("controller_us_p50", float(np.percentile(inst.controller_us, 50))),
             ("controller_us_p95", float(np.percentile(inst.controller_us, 95))),
             ("controller_us_p99", float(np.percentile(inst.controller_us, 99))),
@@ -310,7 +400,9 @@ def measure(knife: str = "chef", repeats: int = 5, progress: Callable[[str], Non
     result.update(
         peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         replay_identical=identical, n_steps=n, sim_s=sim_s, knife=knife, repeats=repeats,
-        success=bool(warm.run.success), mujoco_version=mujoco.__version__, numpy_version=np.__version__,
+        phases=scen.phases, disturbance=bool(scen.phases == "all" and scen.disturbance),
+        restores=len(warm.recorder.restores), success=bool(warm.report["success"]),
+        mujoco_version=mujoco.__version__, numpy_version=np.__version__,
         knifegrip_version=__version__, python=platform.python_version(), platform=platform.platform(),
         processor=_cpu_name(), date=time.strftime("%Y-%m-%d %H:%M:%S"),
     )
@@ -348,7 +440,8 @@ def _print_result(result: dict) -> None:
     from rich.console import Console  # noqa: PLC0415
     from rich.table import Table  # noqa: PLC0415
 
-    table = Table(title=f"knifegrip bench: {result['knife']}, {result['n_steps']} steps of 2 ms, "
+    table = Table(title=f"knifegrip bench: {result['knife']}, phases {result.get('phases', 'pivot')}, "
+                        f"{result['n_steps']} steps of 2 ms, "
                         f"medians of {result['repeats']} repeats")
     table.add_column("measure")
     table.add_column("value", justify="right")
@@ -382,7 +475,9 @@ def run(args: argparse.Namespace) -> int:
     import sys  # noqa: PLC0415
 
     quiet = args.json
-    result = measure(args.knife, args.repeats,
+    if args.disturbance and args.phases != "all":
+        raise InputError("--disturbance needs --phases all (the disturbance search follows phase 2).")
+    result = measure(args.knife, args.repeats, phases=args.phases, disturbance=args.disturbance,
                      progress=None if quiet else (lambda m: print(f"bench: {m}", file=sys.stderr)))
     text = json.dumps(result, indent=2)
     if args.save:
