@@ -16,6 +16,8 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from knifegrip import jit
+
 
 class JointIndex(NamedTuple):
     """The layout's joint addresses as slices where they are runs (a view instead of a gather)."""
@@ -131,6 +133,11 @@ class Sensors:
         self._arm_q, self._arm_v, self._hand_q, self._hand_v = layout.index
         self._force = slice(layout.force_adr, layout.force_adr + 3)
         self._torque = slice(layout.torque_adr, layout.torque_adr + 3)
+        # the compiled contact loop (knifegrip.jit, the same numbers), for elliptic cones only
+        # (there mj_contactForce is the contact's efc forces as they are)
+        self._kernel = jit.kernel("tactile") if jit.enabled() and model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else None
+        self._slot_table, self._knife_table = slot, np.array(self._knife_geom, dtype=bool)
+        self._sums = np.zeros((n, 8))
         kq, kv = layout.knife_qpos, layout.knife_dof
         self._knife_pos, self._knife_quat = slice(kq, kq + 3), slice(kq + 3, kq + 7)
         self._knife_lin, self._knife_ang = slice(kv, kv + 3), slice(kv + 3, kv + 6)
@@ -176,6 +183,8 @@ class Sensors:
         if not data.ncon:
             return force, point, normal
         contacts = data.contact
+        if self._kernel is not None:
+            return self._compiled(contacts, data, force, point, normal)
         slot_of, knife = self._geom_slot, self._knife_geom
         frames = pos = None
         w = self._wrench
@@ -207,6 +216,12 @@ class Sensors:
             normal[slot] = f_n
             if f_n > 0:
                 point[slot] = (mx / f_n, my / f_n, mz / f_n)
+        return force, point, normal
+
+    def _compiled(self, contacts, data: mujoco.MjData, force: np.ndarray, point: np.ndarray,
+                  normal: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        self._kernel(contacts.geom, contacts.frame, contacts.pos, data.efc_force, contacts.efc_address, contacts.dim,
+                     self._slot_table, self._knife_table, self._sums, force, normal, point)
         return force, point, normal
 
 

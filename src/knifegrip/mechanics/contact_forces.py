@@ -83,6 +83,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from knifegrip import jit as _jit
 from knifegrip.errors import ParameterError
 
 Array = NDArray[np.float64]
@@ -337,6 +338,10 @@ def _cone_interval(a: Vec, b: Vec, n: Vec, mu: float) -> tuple[float, float]:
     return lo, min(hi, r_lo)
 
 
+_pow = math.pow
+"""``x ** y`` as a call (the same libm ``pow``), so that the compiled `_solve` calls libm too."""
+
+
 def _solve(inp: list[float], out: list[float]) -> bool:  # noqa: C901 - one closed-form solve
     """The closed-form solve on packed, validated inputs (see `_N_IN`), filling `out` (see
     `_N_OUT`); False when A is rank-deficient (`out` untouched). Python floats only."""
@@ -460,7 +465,7 @@ def _solve(inp: list[float], out: list[float]) -> bool:  # noqa: C901 - one clos
     xh = (h0, h1, h2, h3, -h1, -h2, -h0 - h3)
 
     # Unit null vector with f_hat[0] > 0 (or positive squeeze when f_hat[0] is 0).
-    nrm = math.sqrt(h_norm2 + h1 * h1 + h2 * h2 + (h0 + h3) ** 2)
+    nrm = math.sqrt(h_norm2 + h1 * h1 + h2 * h2 + _pow(h0 + h3, 2.0))  # libm's pow, as ** 2 calls it
     flat = abs(h0) <= FLAT_TOL * nrm
     if flat:
         sign = h1 * a1x + h2 * a1y + h3 * a1z - h1 * a2x - h2 * a2y - (h0 + h3) * a2z
@@ -557,11 +562,17 @@ def solve_contact_forces(
     inp += (float(relative_spin), float(params.mass), float(params.eta), float(params.gravity),
             float(params.kappa * params.mu), float(params.f0_min), 1.0 if params.torsion_model == "paper" else 0.0)
     _check_inputs(inp)
-    buf = [0.0] * _N_OUT
-    if not _solve(inp, buf):
-        return _degenerate()
+    if _jit.enabled():  # the same code compiled (knifegrip.jit): the same numbers
+        out = np.zeros(_N_OUT)
+        if not _jit.kernel("solve")(np.array(inp), out):
+            return _degenerate()
+        buf = out.tolist()
+    else:
+        buf = [0.0] * _N_OUT
+        if not _solve(inp, buf):
+            return _degenerate()
+        out = np.array(buf)
     lo, hi, lam, nf1, nf2, residual, *ends = buf[21:]
-    out = np.array(buf)
     feasible = lo < hi
     if feasible:
         reason, limiting = REASON_OK, ()

@@ -9,6 +9,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from knifegrip import jit
+
 
 class ContactTruth:
     """Net contact force on the knife from the board, the thumb tip, the index tip, the rest of the hand."""
@@ -28,6 +30,10 @@ class ContactTruth:
         self._group_of: list[int] = self._group.tolist()
         self._knife_geom: list[bool] = (model.geom_bodyid == knife_body).tolist()
         self.hand_geoms: set[int] = set()
+        # the compiled contact loop (knifegrip.jit, the same numbers), for elliptic cones only
+        self._kernel = jit.kernel("truth") if jit.enabled() and model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else None
+        self._knife_table = np.array(self._knife_geom, dtype=bool)
+        self._others = np.zeros(0, dtype=np.int64)
 
     def forces(self, data: mujoco.MjData) -> np.ndarray:
         """(4, 3) world force on the knife from each group [N]; `hand_geoms` lists the other links touching."""
@@ -35,6 +41,15 @@ class ContactTruth:
         if not data.ncon:
             return np.zeros((4, 3))
         contacts = data.contact
+        if self._kernel is not None:
+            sums = np.zeros((4, 3))
+            if len(self._others) < data.ncon:
+                self._others = np.zeros(data.ncon, dtype=np.int64)
+            k = self._kernel(contacts.geom, contacts.frame, data.efc_force, contacts.efc_address, contacts.dim,
+                             self._group, self._knife_table, sums, self._others)
+            if k:
+                self.hand_geoms = set(self._others[:k].tolist())
+            return sums
         group_of, knife = self._group_of, self._knife_geom
         frames = None
         w = self._wrench

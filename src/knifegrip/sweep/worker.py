@@ -8,6 +8,7 @@ import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from knifegrip import jit
 from knifegrip.episode import run_scenario, versions
 from knifegrip.scenario import Scenario
 from knifegrip.sweep.plan import PlannedRun
@@ -16,7 +17,11 @@ Episode = Callable[[Scenario], dict]
 
 
 def default_episode(scenario: Scenario) -> dict:
-    """The episode a sweep runs: `run_scenario(scenario, out=None)` (writes nothing)."""
+    """The episode a sweep runs: `run_scenario(scenario, out=None)` (writes nothing), with the
+    compiled kernels when numba is there (`knifegrip.jit.use_in_worker`: the same episode, bit
+    for bit, cheaper once a worker has run a few)."""
+    if not jit.enabled():
+        jit.use_in_worker()
     return run_scenario(scenario, out=None)
 
 
