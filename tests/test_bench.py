@@ -32,7 +32,7 @@ def test_replaying_the_recorded_ctrl_retraces_the_episode(recorded):
     assert rec.n == len(rec.tick_phase) and rec.n > 4000
     assert rec.control[: rec.n].all() and not rec.restores  # phase 1: every step is a control tick
     assert mujoco.mj_step is rec._step and mujoco.mj_setState is rec._set  # unwrapped after
-    _, identical = bench._replay(rec)
+    _, identical, _ = bench._replay(rec)
     assert identical
 
 
@@ -40,7 +40,7 @@ def test_a_perturbed_ctrl_does_not_retrace(recorded):
     rec = recorded.recorder
     rec.ctrl[rec.n // 2, 0] += 1e-9
     try:
-        _, identical = bench._replay(rec)
+        _, identical, _ = bench._replay(rec)
     finally:
         rec.ctrl[rec.n // 2, 0] -= 1e-9
     assert not identical
@@ -64,7 +64,7 @@ def test_phase_2_is_recorded_with_its_restore_and_retraced():
     rec = inst.recorder
     assert rec.restores and not rec.control[min(rec.restores)]  # the step after a restore has no tick
     assert set(PHASES) < set(inst.phase_us)
-    _, identical = bench._replay(rec)
+    _, identical, _ = bench._replay(rec)
     assert identical
 
 

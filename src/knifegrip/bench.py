@@ -33,6 +33,15 @@ interleaved:
   logged values (point, centre of mass, contact flags) are not in it: see the component profile
   (benchmarks/profile_components.py).
 
+The ``cpu_*`` figures are the same quantities in the CPU time of the episode's thread
+(``time.thread_time``: the episode's steps and ticks as the instrumented run time-stamps them,
+the replay's steps): on a shared machine a process waits for a core now and then (a 4 ms time
+slice lands in ~1 % of the ticks at a load average above the core count), which the wall clock
+counts and the thread's CPU clock does not. (The process's CPU clock would also count OpenBLAS's
+worker threads, which spin on the other core for a while after the planning's larger products.)
+A busy sibling core still slows the thread itself (shared caches), so these compare runs made
+at different loads better, not perfectly.
+
 Per-step numbers exclude planning, set-up (scene compilation, ``wire``, first reading: everything
 before the first step) and the finish (metrics, judge and report after the last step):
 ``episode_us_per_step`` is (episode wall - planning - set-up - finish) / steps, and
@@ -71,6 +80,7 @@ COMPARED = (
     "episode_wall_s", "force_solve_us", "placement_solve_ms", "log_write_us_per_tick", "truth_forces_us_per_tick",
     "log_fraction", "peak_rss_mb",
     "physics_in_episode_us_per_step",
+    "cpu_episode_us_per_step", "cpu_physics_us_per_step", "cpu_ratio", "cpu_controller_us_p50", "cpu_controller_us_p99",
 )
 
 
@@ -109,6 +119,8 @@ class _StepRecorder:
         self.model: mujoco.MjModel | None = None
         self.n = 0
         self.ctrl = self.start = self.end = self.exit = None
+        self.cpu = None
+        """(start, end, exit) of every step in the thread's CPU time [s] (not counting waits for a core)."""
         self.control: np.ndarray | None = None
         """Step k followed a control tick (the observer was called since step k-1)."""
         self.tick_phase: list[str] = []
@@ -132,13 +144,16 @@ class _StepRecorder:
         old = self.n
         ctrl = np.zeros((cap, model.nu))
         arrays = [np.zeros(cap) for _ in range(3)]
+        cpu = np.zeros((3, cap))
         control = np.zeros(cap, dtype=bool)
         if self.ctrl is not None:
             ctrl[:old] = self.ctrl[:old]
             for new, cur in zip(arrays, (self.start, self.end, self.exit)):
                 new[:old] = cur[:old]
+            cpu[:, :old] = self.cpu[:, :old]
             control[:old] = self.control[:old]
         self.ctrl, (self.start, self.end, self.exit), self.control = ctrl, arrays, control
+        self.cpu = cpu
 
     def mj_step(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if data is not self.data:
@@ -157,8 +172,10 @@ class _StepRecorder:
             self._last_applied = tuple(a.copy() for a in applied)
             if k > 0 or any(np.any(a) for a in applied):
                 self.applied[k] = self._last_applied
-        t0 = time.perf_counter()
+        t0 = time.perf_counter()  # the CPU clock inside the wall bracket: the wall gaps stay clean
+        c0 = time.thread_time()
         self._step(model, data)
+        c1 = time.thread_time()
         t1 = time.perf_counter()
         self.ctrl[k] = data.ctrl
         self.control[k] = self._ticked
@@ -166,7 +183,9 @@ class _StepRecorder:
         self.tick_phase.append(self._phase)
         mujoco.mj_getState(model, data, self.final, STATE)
         self.start[k], self.end[k] = t0, t1
+        self.cpu[0, k], self.cpu[1, k] = c0, c1
         self.n = k + 1
+        self.cpu[2, k] = time.thread_time()
         self.exit[k] = time.perf_counter()
 
     def mj_setState(self, model: mujoco.MjModel, data: mujoco.MjData, state, spec) -> None:  # noqa: N802
@@ -200,6 +219,11 @@ class _Instrumented:
     """Median non-physics time of a regular tick, by phase [us]."""
     step_us: float
     """Median time of one mj_step inside the episode [us]."""
+    cpu_controller_us: np.ndarray
+    """Thread CPU time of every regular tick without physics [us]."""
+    cpu_loop_us_per_step: float
+    """The control loop's CPU time per step (physics and regular ticks; an irregular tick counted
+    at the median) [us]."""
     recorder: _StepRecorder
     report: dict
 
@@ -239,19 +263,26 @@ def _instrumented(scen) -> _Instrumented:
     for name in dict.fromkeys(phase[1:][regular]):  # in order of appearance
         by_phase[str(name)] = float(np.median(gap[regular & (phase[1:] == name)]))
     step = float(np.median(rec.end[:n] - rec.start[:n])) * 1e6
-    return _Instrumented(wall, setup, planning, finish, gap[regular], by_phase, step, rec, report)
+    cpu_start, cpu_end, cpu_exit = rec.cpu[:, :n]
+    cpu_gap = 1e6 * (cpu_start[1:] - cpu_exit[:-1])
+    cpu_median = float(np.median(cpu_gap[regular]))
+    cpu_loop = (1e6 * float(np.sum(cpu_end - cpu_start)) + float(np.sum(cpu_gap[regular]))
+                + cpu_median * (1 + int(np.count_nonzero(~regular)))) / n
+    return _Instrumented(wall, setup, planning, finish, gap[regular], by_phase, step, cpu_gap[regular], cpu_loop,
+                         rec, report)
 
 
-def _replay(rec: _StepRecorder, each: Callable[[mujoco.MjData], None] | None = None) -> tuple[float, bool]:
+def _replay(rec: _StepRecorder, each: Callable[[mujoco.MjData], None] | None = None) -> tuple[float, bool, float]:
     """Open-loop replay of the recorded ctrl (and restores, applied forces): seconds for all
-    steps, and whether it retraced. `each(data)`, if given, is called before every step (its
-    time is included)."""
+    steps, whether it retraced, and the thread's CPU seconds. `each(data)`, if given, is called
+    before every step (its time is included)."""
     model = rec.model
     data = mujoco.MjData(model)
     mujoco.mj_setState(model, data, rec.initial, STATE)
     ctrl, step, n = rec.ctrl, mujoco.mj_step, rec.n
     events = sorted(set(rec.restores) | set(rec.applied))
     bounds = [0, *[k for k in events if 0 < k < n], n]
+    c0 = time.thread_time()
     t0 = time.perf_counter()
     for a, b in zip(bounds[:-1], bounds[1:]):
         if a in rec.restores:
@@ -264,9 +295,10 @@ def _replay(rec: _StepRecorder, each: Callable[[mujoco.MjData], None] | None = N
                 each(data)
             step(model, data)
     wall = time.perf_counter() - t0
+    cpu = time.thread_time() - c0
     final = np.zeros_like(rec.final)
     mujoco.mj_getState(model, data, final, STATE)
-    return wall, bool(np.array_equal(final, rec.final))
+    return wall, bool(np.array_equal(final, rec.final)), cpu
 
 
 def _truth_cost(scene, rec: _StepRecorder) -> float:
@@ -372,7 +404,7 @@ def measure(knife: str = "chef", repeats: int = 5, progress: Callable[[str], Non
         say(f"repeat {r + 1}/{repeats}")
         wall, report = _episode(scen)
         inst = _instrumented(scen)
-        replay_s, same = _replay(inst.recorder)
+        replay_s, same, replay_cpu_s = _replay(inst.recorder)
         identical &= same and inst.recorder.n == n and report["success"] == warm.report["success"]
         loop_s = wall - inst.planning_s - inst.setup_s - inst.finish_s
         episode_us, physics_us = 1e6 * loop_s / n, 1e6 * replay_s / n
@@ -391,6 +423,11 @@ def measure(knife: str = "chef", repeats: int = 5, progress: Callable[[str], Non
             ("log_write_us_per_tick", log_us), ("truth_forces_us_per_tick", truth_us),
             ("log_fraction", (log_us + truth_us) / episode_us),
             ("physics_in_episode_us_per_step", inst.step_us),
+            ("cpu_episode_us_per_step", inst.cpu_loop_us_per_step),
+            ("cpu_physics_us_per_step", 1e6 * replay_cpu_s / n),
+            ("cpu_ratio", inst.cpu_loop_us_per_step / (1e6 * replay_cpu_s / n)),
+            ("cpu_controller_us_p50", float(np.percentile(inst.cpu_controller_us, 50))),
+            ("cpu_controller_us_p99", float(np.percentile(inst.cpu_controller_us, 99))),
         ):
             rows[key].append(value)
         for name, value in inst.phase_us.items():
