@@ -14,7 +14,8 @@ interleaved:
   episode's own `MjData` (the one the observer is given) are time stamped and their ``ctrl`` and
   applied forces recorded, with the initial integration state (``mjSTATE_INTEGRATION``), every
   state the episode restores (phase 2 rewinds once, from a saved state) and the final state. The
-  time between the end of step k-1 and the start of step k is the **controller** cost of tick k:
+  time between the end of step k-1 and the start of step k (the recorder's own bookkeeping on
+  either side left out) is the **controller** cost of tick k:
   sensing, robot model, arm and finger control, desired forces, actuation, truth forces and
   logging, i.e. everything that is not physics. Ticks where the phase changes also plan (the grasp
   plan at settle -> approach takes a large fraction of a second), and steps after a restore or
@@ -118,9 +119,12 @@ class _StepRecorder:
         self.data: mujoco.MjData | None = None
         self.model: mujoco.MjModel | None = None
         self.n = 0
-        self.ctrl = self.start = self.end = self.exit = None
+        self.ctrl = self.start = self.end = self.exit = self.enter = None
+        """Wall clock [s] of every step: mj_step's start and end, the recorder's exit, and its entry
+        (before its own bookkeeping: a tick's controller time runs from exit k-1 to entry k)."""
         self.cpu = None
-        """(start, end, exit) of every step in the thread's CPU time [s] (not counting waits for a core)."""
+        """The same four (start, end, exit, entry) in the thread's CPU time [s] (not counting waits
+        for a core)."""
         self.control: np.ndarray | None = None
         """Step k followed a control tick (the observer was called since step k-1)."""
         self.tick_phase: list[str] = []
@@ -143,22 +147,23 @@ class _StepRecorder:
         cap = 4096 if self.ctrl is None else 2 * len(self.start)
         old = self.n
         ctrl = np.zeros((cap, model.nu))
-        arrays = [np.zeros(cap) for _ in range(3)]
-        cpu = np.zeros((3, cap))
+        arrays = [np.zeros(cap) for _ in range(4)]
+        cpu = np.zeros((4, cap))
         control = np.zeros(cap, dtype=bool)
         if self.ctrl is not None:
             ctrl[:old] = self.ctrl[:old]
-            for new, cur in zip(arrays, (self.start, self.end, self.exit)):
+            for new, cur in zip(arrays, (self.start, self.end, self.exit, self.enter)):
                 new[:old] = cur[:old]
             cpu[:, :old] = self.cpu[:, :old]
             control[:old] = self.control[:old]
-        self.ctrl, (self.start, self.end, self.exit), self.control = ctrl, arrays, control
+        self.ctrl, (self.start, self.end, self.exit, self.enter), self.control = ctrl, arrays, control
         self.cpu = cpu
 
     def mj_step(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if data is not self.data:
             self._step(model, data)
             return
+        entered, entered_cpu = time.perf_counter(), time.thread_time()
         k = self.n
         if k == 0:
             self.model = model
@@ -182,8 +187,8 @@ class _StepRecorder:
         self._ticked = False
         self.tick_phase.append(self._phase)
         mujoco.mj_getState(model, data, self.final, STATE)
-        self.start[k], self.end[k] = t0, t1
-        self.cpu[0, k], self.cpu[1, k] = c0, c1
+        self.start[k], self.end[k], self.enter[k] = t0, t1, entered
+        self.cpu[0, k], self.cpu[1, k], self.cpu[3, k] = c0, c1, entered_cpu
         self.n = k + 1
         self.cpu[2, k] = time.thread_time()
         self.exit[k] = time.perf_counter()
@@ -248,7 +253,7 @@ def _instrumented(scen) -> _Instrumented:
     n = rec.n
     if n < 2:
         raise RuntimeError(f"the step recorder saw {n} steps: the episode no longer steps through mujoco.mj_step")
-    gap = 1e6 * (rec.start[1:n] - rec.exit[: n - 1])  # tick k = 1..n-1, without physics
+    gap = 1e6 * (rec.enter[1:n] - rec.exit[: n - 1])  # tick k = 1..n-1, without physics
     phase = np.array(rec.tick_phase)
     control = rec.control[:n]
     restored = np.zeros(n, dtype=bool)
@@ -257,14 +262,14 @@ def _instrumented(scen) -> _Instrumented:
     regular = control[1:] & control[:-1] & (phase[1:] == phase[:-1]) & ~restored[1:]
     median = float(np.median(gap[regular]))
     planning = float(np.sum(gap[~regular] - median)) * 1e-6
-    setup = rec.start[0] - t0 - 1e-6 * median
+    setup = rec.enter[0] - t0 - 1e-6 * median
     finish = t0 + wall - rec.exit[n - 1]
     by_phase = {}
     for name in dict.fromkeys(phase[1:][regular]):  # in order of appearance
         by_phase[str(name)] = float(np.median(gap[regular & (phase[1:] == name)]))
     step = float(np.median(rec.end[:n] - rec.start[:n])) * 1e6
-    cpu_start, cpu_end, cpu_exit = rec.cpu[:, :n]
-    cpu_gap = 1e6 * (cpu_start[1:] - cpu_exit[:-1])
+    cpu_start, cpu_end, cpu_exit, cpu_enter = rec.cpu[:, :n]
+    cpu_gap = 1e6 * (cpu_enter[1:] - cpu_exit[:-1])
     cpu_median = float(np.median(cpu_gap[regular]))
     cpu_loop = (1e6 * float(np.sum(cpu_end - cpu_start)) + float(np.sum(cpu_gap[regular]))
                 + cpu_median * (1 + int(np.count_nonzero(~regular)))) / n
