@@ -22,10 +22,10 @@ compiled from its own source), and the contact loops of the tactile sensor
 Whether they are used: ``KNIFEGRIP_JIT=1`` in the environment (or `enable()`), and numba
 installed (``pip install knifegrip[fast]``); off by default. The reason is the process: importing
 numba and loading the cached kernels costs ≈ 0.5-0.6 s and ≈ 110 MB of resident memory (LLVM)
-once per process, more than the kernels save on one episode (≈ 0.1 s; docs/performance.md, round
-3), while a sweep's long-lived workers, which run
-hundreds of episodes each, gain on every one (`knifegrip.sweep` turns them on in its workers when
-numba is there). Either way the episode is the same bit for bit.
+once per process, more than the kernels save on one episode (≈ 0.12 s of ≈ 1.7 s, −7 %;
+docs/performance.md, round 3), while a sweep's long-lived workers, which run hundreds of episodes
+each, gain on every one (`knifegrip.sweep` turns them on in its workers when numba is there).
+Either way the episode is the same bit for bit.
 """
 
 from __future__ import annotations
