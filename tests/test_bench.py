@@ -15,7 +15,8 @@ from knifegrip.sim.pivot_episode import PHASES
 
 @pytest.fixture(scope="module")
 def recorded():
-    return bench._instrumented(bench.scenario("chef"))
+    """Phase 1 only: every step a control tick, no restore (phase 2 has its own test below)."""
+    return bench._instrumented(bench.scenario("chef", "pivot"))
 
 
 def test_the_bench_runs_the_default_episode_of_knifegrip_run():

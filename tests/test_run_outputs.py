@@ -20,7 +20,8 @@ from knifegrip.sim.observers import fan_out
 from knifegrip.sweep.worker import default_episode
 
 SHORT = {"timing.settle": 0.1, "timing.approach": 0.3, "timing.descend": 0.2, "timing.close": 0.2,
-         "timing.preload": 0.1, "timing.t01": 0.3, "timing.t12": 0.4, "timing.hold": 0.05}
+         "timing.preload": 0.1, "timing.t01": 0.3, "timing.t12": 0.4, "timing.hold": 0.05,
+         "phases": "pivot"}
 """A 1.65 s phase-1 episode through every phase, knife in the fingers (it fails on point slip)."""
 
 
