@@ -107,3 +107,16 @@ def test_a_sweep_run_renders_and_writes_nothing(tmp_path, monkeypatch) -> None:
     assert report["success"] and "final_grasp" not in report and "video_wall_s" not in report["timing"]
     assert not {"episode.mp4", "report.html", "final_grasp.png"} & set(report["outputs"])
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_full_episode_reports_the_phase_2_metrics_of_issue_4() -> None:
+    from knifegrip.episode import PHASE2_METRICS  # noqa: PLC0415
+
+    report = run_scenario(override(Scenario(knife="chef"), {"disturbance": False}))
+    metrics, phase2 = report["metrics"], report["phase2"]
+    assert report["success"] and phase2["grasp_type"] == "fallback pinch-wrap"  # not a power grasp
+    for key in set(PHASE2_METRICS) - {"disturbance_limits"}:  # the search was not asked for
+        assert metrics[key] == phase2[key], key
+    assert metrics["lift_height_m"] >= 0.10  # the lowest point of the knife 10 cm above the board
+    assert {"rh_C_thdistal", "rh_C_ffdistal"} <= set(metrics["power_grasp_links"])
+    assert metrics["hold_drift_m"] < 0.005 and metrics["hold_drift_deg"] < 3.0

@@ -162,8 +162,13 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     }
     if phase2 is not None:
         report["phase2"] = phase2
-        metrics.update({k: phase2[k] for k in ("grasp_type", "phase2_knife_motion_m", "phase2_knife_motion_deg")})
+        metrics.update({k: phase2[k] for k in PHASE2_METRICS if k in phase2})
     return report, log, meta
+
+
+PHASE2_METRICS = ("grasp_type", "power_grasp_links", "phase2_knife_motion_m", "phase2_knife_motion_deg",
+                  "lift_height_m", "hold_drift_m", "hold_drift_deg", "present_pose_error_deg", "disturbance_limits")
+"""Phase-2 results copied from `report["phase2"]` into `report["metrics"]` (the names of issue 4)."""
 
 
 def _settle_report(built: Scene, params: dict, observer: TickObserver | None) -> dict:
