@@ -41,21 +41,18 @@ def choose_pivot_point(candidates: ArrayLike, R0: ArrayLike, o0: ArrayLike, c_k:
     A pivot onto another candidate (a corner) is planned with `corner_phi` when it is given.
     """
     points = np.atleast_2d(np.asarray(candidates, dtype=float))
-    chosen: tuple[float, int, PivotPath] | None = None
+    plans = []
     for i, p in enumerate(points):
         path = plan_pivot(R0, o0, p, c_k, p1_k, p2_k, phi=phi, psi=psi, t01=t01, t12=t12)
-        clearance = lowest_clearance(path, p, np.delete(points, i, axis=0))
-        if clearance >= -PENETRATION_TOLERANCE:
-            chosen = (clearance, i, path)
+        plans.append((lowest_clearance(path, p, np.delete(points, i, axis=0)), path))
+        if plans[-1][0] >= -PENETRATION_TOLERANCE:
             break
-        if chosen is None or clearance > chosen[0]:
-            chosen = (clearance, i, path)
-    assert chosen is not None  # at least one candidate
-    _, i, path = chosen
+    admissible = plans[-1][0] >= -PENETRATION_TOLERANCE
+    i = len(plans) - 1 if admissible else int(np.argmax([c for c, _ in plans]))  # ties: the earlier
     if i > 0 and corner_phi is not None:
         path = plan_pivot(R0, o0, points[i], c_k, p1_k, p2_k, phi=corner_phi, psi=psi, t01=t01, t12=t12)
         return points[i].copy(), path, float(corner_phi)
-    return points[i].copy(), path, float(phi)
+    return points[i].copy(), plans[i][1], float(phi)
 
 
 __all__ = ["PENETRATION_TOLERANCE", "SAMPLES", "choose_pivot_point", "lowest_clearance"]

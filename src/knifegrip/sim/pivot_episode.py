@@ -512,7 +512,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
         wall_s=_time.perf_counter() - wall0, sim_s=float(data.time), warnings=warnings,
         extra={"window": window_model, "psi_geometry": float(plan.geometry.psi) if plan else np.nan,
                "stopped_at_touch_s": stop_at, "point_k": point_k,
-               "phi": pivot_phi if plan is not None else np.nan,
+               "phi": pivot_phi,
                # the live end state, for an episode that continues (phase 2): read, never rerun
                "state": {"data": data, "wiring": wiring, "pinch": pinch_ctrl, "arm": arm_ctrl,
                          "command": cmd, "palm_target": target, "truth": truth}},
