@@ -41,3 +41,20 @@ def test_plan_meets_the_contact_equations_and_the_phase_two_checks(yaw):
     assert plan.geometry.start_clearance["hand-board"] >= MIN_BOARD_CLEARANCE
     assert all(m >= MIN_REACH for m in plan.geometry.reach_margin.values())
     assert set(plan.geometry.reach_margin) == {"mf", "rf", "lf"}
+
+
+def test_approach_postures_are_found_where_one_jump_from_the_pinch_fails():
+    # Sweep run 134 (nakiri at yaw 20°): a 12 mm back-off from the pinch posture in one jump
+    # lands on a joint bound for two of the three ℓ candidates; continuation reaches it.
+    from knifegrip.sim.contact import ContactSettings
+    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
+
+    scene = compile_scene(SceneConfig(
+        knife=resolve_knife("nakiri"),
+        contact=ContactSettings(mu=0.8600184693576347, mu_board=0.033216104057875166, eta=0.031070085185607582),
+        knife_yaw_deg=19.95518707548652, knife_offset_m=(-0.008012897335520327, -0.0012590798830402136)))
+    run = run_pivot(scene, PivotSettings())
+    assert run.plan is not None, run.reason
+    for posture in (run.plan.pregrasp, run.plan.above):
+        assert posture.converged
+        assert np.all(posture.position_error_m < POSITION_TOLERANCE)

@@ -74,3 +74,58 @@ def test_small_and_square_tipped_knives_meet_every_invariant(name):
     metrics = pivot_metrics(run)
     ok, reason = judge(run, metrics, PivotLimits())
     assert ok, reason
+
+
+# A light knife at a small squeeze (sweep run 197 of sweeps/paper_ranges.toml): the thumb pushes
+# along its normal through a ~10 mm lever and closes the last millimetre slower than the preload
+# ramps, so the pivot must wait until both fingertips feel the pinch.
+_SLOW_PINCH = dict(knife="paring", mu=1.6246789216499615, mu_board=0.0781070814915798, eta=0.005794968373117554,
+                   yaw=-13.516311523487175, offset=(-0.015927234244285014, -0.005885251973657017))
+
+
+def _slow_pinch_scene():
+    from knifegrip.sim.contact import ContactSettings
+
+    c = _SLOW_PINCH
+    return compile_scene(SceneConfig(knife=resolve_knife(c["knife"]),
+                                     contact=ContactSettings(mu=c["mu"], mu_board=c["mu_board"], eta=c["eta"]),
+                                     knife_yaw_deg=c["yaw"], knife_offset_m=c["offset"]))
+
+
+def test_the_pivot_starts_only_once_both_fingertips_feel_the_pinch():
+    run = run_pivot(_slow_pinch_scene(), PivotSettings())
+    assert run.success, run.reason
+    log, start = run.log, next(p.t_start for p in run.phases if p.name == "pivot")
+    k = int(np.searchsorted(log.t[: log.n], start))
+    assert log.thumb_contact[k] and log.index_contact[k]
+    preload = next(p for p in run.phases if p.name == "preload")
+    assert preload.t_end - preload.t_start > PivotSettings().timing.preload  # it waited
+
+
+def test_a_pinch_that_never_closes_ends_the_episode_with_its_reason():
+    from dataclasses import replace
+
+    settings = PivotSettings()
+    run = run_pivot(_slow_pinch_scene(), replace(settings, timing=replace(settings.timing, preload_timeout=0.0)))
+    assert not run.success
+    assert run.reason.startswith("the pinch did not close")
+    assert run.phases[-1].name == "preload" and not run.phases[-1].success
+    assert "pivot" not in [p.name for p in run.phases]
+
+
+def test_a_touch_not_felt_at_the_planned_end_is_searched_for_slowly():
+    # Sweep run 241 (bread): the handle had not reached the hand at ψ + 0.5°; the pivot goes on
+    # slowly about the same axis, stops at the touch, and the handle ends on the hand.
+    from knifegrip.sim.contact import ContactSettings
+
+    scene = compile_scene(SceneConfig(
+        knife=resolve_knife("bread"),
+        contact=ContactSettings(mu=1.9393837125899516, mu_board=0.019964949800157762, eta=0.023084605988880305),
+        knife_yaw_deg=-15.43463366498029, knife_offset_m=(0.0026244533515461174, 0.008906089578697082)))
+    run = run_pivot(scene, PivotSettings())
+    m = pivot_metrics(run)
+    planned_end = run.path.t01 + run.path.t12
+    assert run.path.t23 > 0.0  # the search ran
+    assert run.extra["stopped_at_touch_s"] > planned_end  # and found the touch
+    assert m["handle_palm_contact"]
+    assert m["pivot_angle_error_deg"] <= 3.0 and m["f0_min_N"] >= 0.0

@@ -342,3 +342,32 @@ def test_default_phi_is_three_degrees() -> None:
     R0, o0 = settled_pose(0.0)
     path = plan_pivot(R0, o0, P0_K, C_K, P1_K, P2_K, psi=PSI, t01=T01, t12=T12)
     assert path.phi == math.radians(3.0)
+
+
+def test_the_search_past_k2_turns_on_about_x_w_from_k2_at_rest_to_rest() -> None:
+    path = make_path()
+    extra, t23 = math.radians(2.5), 1.5
+    search = path.searching(extra, t23)
+    assert search.duration == path.duration + t23
+    for t in np.linspace(0.0, path.duration, 23)[:-1]:  # the planned path is untouched
+        a, b = path.sample(float(t)), search.sample(float(t))
+        for x, y in zip(a, b):
+            np.testing.assert_array_equal(x, y)
+    for x, y in zip(path.sample(path.duration), search.sample(path.duration)):  # K2: continuous
+        np.testing.assert_allclose(x, y, atol=1e-15)
+    k2, end = search.sample(path.duration), search.sample(search.duration)
+    turn = Rotation.from_matrix(end.R @ k2.R.T).as_rotvec()
+    np.testing.assert_allclose(turn, path.psi_sign * extra * path.world_frame.rotation[:, 0], atol=1e-12)
+    np.testing.assert_allclose(end.p0, k2.p0, atol=1e-15)  # still about the point
+    for s in (k2, end):
+        np.testing.assert_allclose(s.omega, 0.0, atol=1e-15)
+    mid = search.sample(path.duration + 0.5 * t23)
+    assert mid.omega @ (path.psi_sign * path.world_frame.rotation[:, 0]) > 0.0
+    reference = search.sample_many([path.duration + 0.3 * t23, path.duration + 0.8 * t23])
+    for i, t in enumerate((path.duration + 0.3 * t23, path.duration + 0.8 * t23)):
+        np.testing.assert_allclose(search.sample(t).R, reference.R[i], atol=1e-13)
+        np.testing.assert_allclose(search.sample(t).omega, reference.omega[i], atol=1e-13)
+    with pytest.raises(PathError):
+        search.searching(extra, t23)
+    with pytest.raises(ParameterError):
+        path.searching(0.0, t23)

@@ -148,6 +148,9 @@ class PivotPath:
     _seg01: _Rotation = field(repr=False)
     _seg12: _Rotation = field(repr=False)
     _body: Array = field(repr=False)
+    t23: float = 0.0
+    """Duration of the search past K2 (0: none; see :meth:`searching`) [s]."""
+    _seg23: _Rotation | None = field(default=None, repr=False)
 
     @property
     def t1(self) -> float:
@@ -156,8 +159,28 @@ class PivotPath:
 
     @property
     def duration(self) -> float:
-        """Time at which the knife reaches K2 (at rest) [s]."""
-        return self.t01 + self.t12
+        """Time at which the knife reaches K2 (at rest), or the search's end if it has one [s]."""
+        return self.t01 + self.t12 + self.t23 if self._seg23 is not None else self.t01 + self.t12
+
+    def searching(self, extra: float, duration: float) -> PivotPath:
+        """This path continued past K2 by `extra` [rad] more about its K1 -> K2 axis, at rest to rest
+        over `duration` [s]: the slow search for a touch of the hand that the geometry predicted at
+        K2 but that the episode has not felt (the knife creeps in the pinch during the pivot).
+
+        Raises:
+            ParameterError: `extra` not in (0, pi) or `duration` not finite and positive.
+            PathError: the path already has a search.
+        """
+        _check_angle("extra", extra, math.pi)
+        _check_positive("duration", duration)
+        if self._seg23 is not None:
+            raise PathError("the path already continues past K2")
+        seg = self._seg12
+        end = self.sample(self.t01 + self.t12).R.copy()  # K2 as the path reaches it (Rodrigues), not R2
+        seg23 = _make_rotation(seg.axis, float(extra), end, self.world_frame.origin, self._body)
+        for array in (seg23.axis, seg23.start, seg23.table):
+            array.setflags(write=False)
+        return dataclasses.replace(self, t23=float(duration), _seg23=seg23)
 
     def retimed(self, scale: float) -> PivotPath:
         """The same path with both durations multiplied by ``scale`` (omega / scale, omega_dot / scale^2).
@@ -166,7 +189,7 @@ class PivotPath:
             ParameterError: if ``scale`` is not a finite positive number.
         """
         _check_positive("scale", scale)
-        return dataclasses.replace(self, t01=self.t01 * scale, t12=self.t12 * scale)
+        return dataclasses.replace(self, t01=self.t01 * scale, t12=self.t12 * scale, t23=self.t23 * scale)
 
     def sample(self, t: float) -> PivotSample:
         """The desired knife state at time ``t`` [s]; clamped (at rest) outside [0, duration].
@@ -176,8 +199,10 @@ class PivotPath:
         """
         if t < self.t01:
             seg, period, local = self._seg01, self.t01, t
-        else:
+        elif self._seg23 is None or t < self.t01 + self.t12:
             seg, period, local = self._seg12, self.t12, t - self.t01
+        else:
+            seg, period, local = self._seg23, self.t23, t - self.t01 - self.t12
         q, dq, ddq = quintic(local / period)
         theta = seg.angle * q
         w = seg.angle * dq / period  # dtheta/dt [rad/s]
@@ -217,10 +242,18 @@ class PivotPath:
         first = times < self.t01
         local = np.where(first, times, times - self.t01)
         period = np.where(first, self.t01, self.t12)
-        q, dq, ddq = quintic_array(local / period)
         axis = np.where(first[:, None], self._seg01.axis, self._seg12.axis)
         angle = np.where(first, self._seg01.angle, self._seg12.angle)
         start = np.where(first[:, None, None], self._seg01.start, self._seg12.start)
+        if self._seg23 is not None:  # the search past K2
+            third = times >= self.t01 + self.t12
+            seg = self._seg23
+            local = np.where(third, times - self.t01 - self.t12, local)
+            period = np.where(third, self.t23, period)
+            axis = np.where(third[:, None], seg.axis, axis)
+            angle = np.where(third, seg.angle, angle)
+            start = np.where(third[:, None, None], seg.start, start)
+        q, dq, ddq = quintic_array(local / period)
         R = (Rotation.from_rotvec(axis * (angle * q)[:, None]) * Rotation.from_matrix(start)).as_matrix()
         omega = axis * (angle * dq / period)[:, None]
         omega_dot = axis * (angle * ddq / period**2)[:, None]

@@ -157,16 +157,39 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
         if problem:
             failures.append(f"{where}: {problem}")
             continue
+        pregrasp = _solve_offset(solver, targets, lambda p, n, s: p - s * BACKOFF * n, palm_rot, grasp)
         back = tuple((p - BACKOFF * n, n) for p, n in targets)
-        pregrasp = solver.solve(back, palm_rot, np.r_[grasp.q, grasp.cap_angles.reshape(-1)])
-        up = tuple((p + np.array([0.0, 0.0, LIFT]), n) for p, n in back)
-        above = solver.solve(up, palm_rot, np.r_[pregrasp.q, pregrasp.cap_angles.reshape(-1)])
+        above = _solve_offset(solver, back, lambda p, n, s: p + np.array([0.0, 0.0, s * LIFT]), palm_rot, pregrasp)
         if not (pregrasp.converged and above.converged):
             failures.append(f"{where}: the approach postures do not converge")
             continue
         return GraspPlan(pinch=pinch, thumb_on_spine=on_spine, behind_heel=behind, grasp=grasp,
                          pregrasp=pregrasp, above=above, geometry=geometry, palm_rotation=palm_rot)
     raise GraspPlanError("no pinch passes the kinematic checks: " + "; ".join(failures) + ".")
+
+
+def _solve_offset(solver: PlacementSolver, targets, moved, palm_rot: np.ndarray, start: Placement,
+                  steps: int = 4) -> Placement:
+    """The posture for the contacts `targets` moved by `moved(p, n, 1)`, started from `start`.
+
+    Solved in one jump first; if that does not converge, by continuation in `steps` equal steps
+    (each started from the last): from the pinch posture a 12 mm back-off can land the trust
+    region on a joint bound, and whether it does changed with micrometre differences in where
+    the knife settled (nakiri, yaw 20°: two of three ℓ candidates refused for it).
+    """
+    def solve(s: float, x0: Placement) -> Placement:
+        moved_targets = tuple((moved(p, n, s), n) for p, n in targets)
+        return solver.solve(moved_targets, palm_rot, np.r_[x0.q, x0.cap_angles.reshape(-1)])
+
+    result = solve(1.0, start)
+    if result.converged:
+        return result
+    x = start
+    for k in range(1, steps + 1):
+        x = solve(k / steps, x)
+        if not x.converged:
+            return result
+    return x
 
 
 def _problem(g: PivotGeometry) -> str:
