@@ -129,3 +129,20 @@ def test_a_touch_not_felt_at_the_planned_end_is_searched_for_slowly():
     assert run.extra["stopped_at_touch_s"] > planned_end  # and found the touch
     assert m["handle_palm_contact"]
     assert m["pivot_angle_error_deg"] <= 3.0 and m["f0_min_N"] >= 0.0
+
+
+def test_a_handle_that_comes_off_the_hand_after_the_touch_is_reseated():
+    # Sweep run 182 (bread): the touch is felt and the pivot stops, then the handle, resting on
+    # the link with no preload, comes off it; the frozen pose turns on slowly until it is felt again.
+    from knifegrip.sim.contact import ContactSettings
+    from knifegrip.sim.pivot_episode import RESEAT_MAX_DEG
+
+    scene = compile_scene(SceneConfig(
+        knife=resolve_knife("bread"),
+        contact=ContactSettings(mu=1.864327389107562, mu_board=0.06166727366896131, eta=0.013717051329538637),
+        knife_yaw_deg=-6.090837811019254, knife_offset_m=(0.003106371684344498, 0.0061106577646073135)))
+    run = run_pivot(scene, PivotSettings())
+    m = pivot_metrics(run)
+    assert 0.0 < run.extra["reseat_deg"] <= RESEAT_MAX_DEG
+    assert m["handle_palm_contact"]
+    assert m["f0_min_N"] >= 0.0 and m["pivot_angle_error_deg"] <= 3.0
