@@ -76,24 +76,29 @@ def test_small_and_square_tipped_knives_meet_every_invariant(name):
     assert ok, reason
 
 
-# A light knife at a small squeeze (sweep run 197 of sweeps/paper_ranges.toml): the thumb pushes
-# along its normal through a ~10 mm lever and closes the last millimetre slower than the preload
-# ramps, so the pivot must wait until both fingertips feel the pinch.
-_SLOW_PINCH = dict(knife="paring", mu=1.6246789216499615, mu_board=0.0781070814915798, eta=0.005794968373117554,
-                   yaw=-13.516311523487175, offset=(-0.015927234244285014, -0.005885251973657017))
-
-
-def _slow_pinch_scene():
+def _sweep_scene(knife: str, mu: float, mu_board: float, eta: float, yaw: float, offset: tuple[float, float]):
+    """The scene of one run of sweeps/paper_ranges.toml (its drawn values, in full precision)."""
     from knifegrip.sim.contact import ContactSettings
 
-    c = _SLOW_PINCH
-    return compile_scene(SceneConfig(knife=resolve_knife(c["knife"]),
-                                     contact=ContactSettings(mu=c["mu"], mu_board=c["mu_board"], eta=c["eta"]),
-                                     knife_yaw_deg=c["yaw"], knife_offset_m=c["offset"]))
+    return compile_scene(SceneConfig(knife=resolve_knife(knife), contact=ContactSettings(mu=mu, mu_board=mu_board, eta=eta),
+                                     knife_yaw_deg=yaw, knife_offset_m=offset))
+
+
+# A light knife at a small squeeze (sweep run 197): the thumb pushes along its normal through a
+# ~10 mm lever and closes the last millimetre slower than the preload ramps, so the pivot must
+# wait until both fingertips feel the pinch.
+_SLOW_PINCH = ("paring", 1.6246789216499615, 0.0781070814915798, 0.005794968373117554, -13.516311523487175,
+               (-0.015927234244285014, -0.005885251973657017))
+# Sweep run 241 (bread): the handle had not reached the hand at ψ + 0.5°.
+_LATE_TOUCH = ("bread", 1.9393837125899516, 0.019964949800157762, 0.023084605988880305, -15.43463366498029,
+               (0.0026244533515461174, 0.008906089578697082))
+# Sweep run 182 (bread): the handle touches, the pivot stops, then the handle comes off the link.
+_LOST_TOUCH = ("bread", 1.864327389107562, 0.06166727366896131, 0.013717051329538637, -6.090837811019254,
+               (0.003106371684344498, 0.0061106577646073135))
 
 
 def test_the_pivot_starts_only_once_both_fingertips_feel_the_pinch():
-    run = run_pivot(_slow_pinch_scene(), PivotSettings())
+    run = run_pivot(_sweep_scene(*_SLOW_PINCH), PivotSettings())
     assert run.success, run.reason
     log, start = run.log, next(p.t_start for p in run.phases if p.name == "pivot")
     k = int(np.searchsorted(log.t[: log.n], start))
@@ -106,7 +111,7 @@ def test_a_pinch_that_never_closes_ends_the_episode_with_its_reason():
     from dataclasses import replace
 
     settings = PivotSettings()
-    run = run_pivot(_slow_pinch_scene(), replace(settings, timing=replace(settings.timing, preload_timeout=0.0)))
+    run = run_pivot(_sweep_scene(*_SLOW_PINCH), replace(settings, timing=replace(settings.timing, preload_timeout=0.0)))
     assert not run.success
     assert run.reason.startswith("the pinch did not close")
     assert run.phases[-1].name == "preload" and not run.phases[-1].success
@@ -114,15 +119,8 @@ def test_a_pinch_that_never_closes_ends_the_episode_with_its_reason():
 
 
 def test_a_touch_not_felt_at_the_planned_end_is_searched_for_slowly():
-    # Sweep run 241 (bread): the handle had not reached the hand at ψ + 0.5°; the pivot goes on
-    # slowly about the same axis, stops at the touch, and the handle ends on the hand.
-    from knifegrip.sim.contact import ContactSettings
-
-    scene = compile_scene(SceneConfig(
-        knife=resolve_knife("bread"),
-        contact=ContactSettings(mu=1.9393837125899516, mu_board=0.019964949800157762, eta=0.023084605988880305),
-        knife_yaw_deg=-15.43463366498029, knife_offset_m=(0.0026244533515461174, 0.008906089578697082)))
-    run = run_pivot(scene, PivotSettings())
+    # The pivot goes on slowly about the same axis, stops at the touch, and the handle ends on the hand.
+    run = run_pivot(_sweep_scene(*_LATE_TOUCH), PivotSettings())
     m = pivot_metrics(run)
     planned_end = run.path.t01 + run.path.t12
     assert run.path.t23 > 0.0  # the search ran
@@ -132,16 +130,10 @@ def test_a_touch_not_felt_at_the_planned_end_is_searched_for_slowly():
 
 
 def test_a_handle_that_comes_off_the_hand_after_the_touch_is_reseated():
-    # Sweep run 182 (bread): the touch is felt and the pivot stops, then the handle, resting on
-    # the link with no preload, comes off it; the frozen pose turns on slowly until it is felt again.
-    from knifegrip.sim.contact import ContactSettings
+    # The frozen pose turns on slowly until a hand link feels the handle again.
     from knifegrip.sim.pivot_episode import RESEAT_MAX_DEG
 
-    scene = compile_scene(SceneConfig(
-        knife=resolve_knife("bread"),
-        contact=ContactSettings(mu=1.864327389107562, mu_board=0.06166727366896131, eta=0.013717051329538637),
-        knife_yaw_deg=-6.090837811019254, knife_offset_m=(0.003106371684344498, 0.0061106577646073135)))
-    run = run_pivot(scene, PivotSettings())
+    run = run_pivot(_sweep_scene(*_LOST_TOUCH), PivotSettings())
     m = pivot_metrics(run)
     assert 0.0 < run.extra["reseat_deg"] <= RESEAT_MAX_DEG
     assert m["handle_palm_contact"]
