@@ -92,9 +92,6 @@ _SLOW_PINCH = ("paring", 1.6246789216499615, 0.0781070814915798, 0.0057949683731
 # Sweep run 241 (bread): the handle had not reached the hand at ψ + 0.5°.
 _LATE_TOUCH = ("bread", 1.9393837125899516, 0.019964949800157762, 0.023084605988880305, -15.43463366498029,
                (0.0026244533515461174, 0.008906089578697082))
-# Sweep run 182 (bread): the handle touches, the pivot stops, then the handle comes off the link.
-_LOST_TOUCH = ("bread", 1.864327389107562, 0.06166727366896131, 0.013717051329538637, -6.090837811019254,
-               (0.003106371684344498, 0.0061106577646073135))
 
 
 def test_the_pivot_starts_only_once_both_fingertips_feel_the_pinch():
@@ -127,14 +124,3 @@ def test_a_touch_not_felt_at_the_planned_end_is_searched_for_slowly():
     assert run.extra["stopped_at_touch_s"] > planned_end  # and found the touch
     assert m["handle_palm_contact"]
     assert m["pivot_angle_error_deg"] <= 3.0 and m["f0_min_N"] >= 0.0
-
-
-def test_a_handle_that_comes_off_the_hand_after_the_touch_is_reseated():
-    # The frozen pose turns on slowly until a hand link feels the handle again.
-    from knifegrip.sim.pivot_episode import RESEAT_MAX_DEG
-
-    run = run_pivot(_sweep_scene(*_LOST_TOUCH), PivotSettings())
-    m = pivot_metrics(run)
-    assert 0.0 < run.extra["reseat_deg"] <= RESEAT_MAX_DEG
-    assert m["handle_palm_contact"]
-    assert m["f0_min_N"] >= 0.0 and m["pivot_angle_error_deg"] <= 3.0

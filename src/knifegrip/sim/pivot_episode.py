@@ -38,7 +38,7 @@ from knifegrip.geometry.vec3 import cross3
 from knifegrip.mechanics.contact_forces import ContactForceParams, solve_contact_forces
 from knifegrip.mechanics.squeeze_window import choose_squeeze, squeeze_window
 from knifegrip.planning.pivot_point import choose_pivot_point
-from knifegrip.planning.pivot_path import PivotPath, PivotSample, plan_pivot
+from knifegrip.planning.pivot_path import PivotPath, plan_pivot
 from knifegrip.planning.timing import quintic_profile
 from knifegrip.sim.episode_log import EpisodeLog
 from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, plan_grasp
@@ -63,13 +63,6 @@ degree or two later (bread, nakiri: 4 of 59 sweep runs ended untouched at ψ + 0
 touch like the pivot; the judge allows 3° from ψ, which this keeps within."""
 SEARCH_DURATION = 1.5
 """Duration of that search, rest to rest [s] (≈ 1.7°/s on average)."""
-RESEAT_AFTER = 0.08
-"""Time without any touch of the hand, once the pivot has stopped at the touch, after which the
-frozen pose turns on to re-seat the handle [s]."""
-RESEAT_RATE_DEG = 2.0
-"""Speed of that turn [deg/s] (slow: 2° at the path's speed lifted the point)."""
-RESEAT_MAX_DEG = 1.0
-"""Largest re-seat turn past the touch [deg]."""
 PINCH_FELT_FRACTION = 0.25
 """The preload is complete when thumb and index each feel at least this share of the squeeze."""
 
@@ -208,18 +201,6 @@ def _fingertip_points(scene: Scene, wiring: Wiring, placement: Placement) -> tup
     return tips[0], tips[1]
 
 
-def _turned(sample: PivotSample, axis: np.ndarray, angle: float) -> PivotSample:
-    """A pose at rest of the path, turned on by `angle` about `axis` through its point p0."""
-    turn = Rotation.from_rotvec(axis * angle).as_matrix()
-    p0 = sample.p0
-
-    def about(x: np.ndarray) -> np.ndarray:
-        return p0 + turn @ (x - p0)
-
-    return sample._replace(R=turn @ sample.R, origin=about(sample.origin), c=about(sample.c),
-                           p1=about(sample.p1), p2=about(sample.p2))
-
-
 def _pinch_felt(reading: Reading, pinch: PinchController, squeeze: float) -> bool:
     """Both fingertips feel at least `PINCH_FELT_FRACTION` of the squeeze (tactile)."""
     least = PINCH_FELT_FRACTION * squeeze
@@ -314,7 +295,6 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     target: PoseTarget | None = None  # the palm's last pivot target (exposed for phase 2)
     pinch_ref: tuple | None = None  # the knife's K0 contacts and normals, for close and preload
     held_ref: tuple | None = None  # the pivot's references once frozen (they no longer change)
-    last_felt, reseating, reseat = 0.0, False, 0.0  # the re-seat of a handle that came off the hand
 
     def begin(name: str, t: float) -> None:
         nonlocal k_phase, phase_start
@@ -444,8 +424,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             tau_path = min(t - phases[PHASES.index("pivot")].t_start, path.duration)
             # Stop at the first touch of the hand (tactile), as the findings advise: pressing
             # on past it takes the load off the board.
-            felt_hand = float(reading.tactile_normal_force[other_slots].max())
-            if stop_at is None and tau_path > path.t1 and felt_hand > TOUCH_FORCE:
+            if stop_at is None and tau_path > path.t1 and float(reading.tactile_normal_force[other_slots].max()) > TOUCH_FORCE:
                 stop_at = tau_path
             if stop_at is None and path.t23 == 0.0 and tau_path >= path.duration - 1e-9 and name == "pivot":
                 # The planned end reached and no touch felt: go on slowly until the hand feels it.
@@ -453,23 +432,11 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             frozen = stop_at is not None
             if frozen:
                 tau_path = stop_at
-                # Re-seat a handle that has come off the hand after the touch (the contact
-                # flickers off when the handle rests on the link with no preload): turn the
-                # frozen pose on, slowly, about the pivot axis until the hand feels it again.
-                if felt_hand > 0.0:
-                    last_felt, reseating = t, False
-                elif t - last_felt > RESEAT_AFTER and reseat < np.radians(RESEAT_MAX_DEG):
-                    reseating = True
-                if reseating:
-                    reseat = min(reseat + np.radians(RESEAT_RATE_DEG) * dt, np.radians(RESEAT_MAX_DEG))
-                    held_ref = None
             if held_ref is None:  # while the pivot is frozen, the references are those of stop_at
                 sample = path.sample(tau_path)
                 if frozen:
                     zero = np.zeros(3)
                     sample = sample._replace(omega=zero, omega_dot=zero, c_dot=zero, c_ddot=zero)
-                    if reseat > 0.0:
-                        sample = _turned(sample, path.psi_sign * x_w, reseat)
                 target = palm_path.target(sample, tau_path)
                 n1, n2 = sample.R @ n1_k, sample.R @ n2_k
                 desired = np.array([sample.p1, sample.p2])
@@ -480,7 +447,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 f1_d, f2_d, f0_d = _at_squeeze(sol, n1, squeeze)
                 v1 = cross3(sample.omega, sample.p1 - sample.p0)
                 v2 = cross3(sample.omega, sample.p2 - sample.p0)
-                if frozen and not reseating:
+                if frozen:
                     held_ref = (sample, target, n1, n2, desired, f1_d, f2_d, f0_d, v1, v2)
             else:
                 sample, target, n1, n2, desired, f1_d, f2_d, f0_d, v1, v2 = held_ref
@@ -573,7 +540,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
         knife_motion_before_pivot_m=float(knife_motion), psi=float(psi), p0=p0,
         wall_s=_time.perf_counter() - wall0, sim_s=float(data.time), warnings=warnings,
         extra={"window": window_model, "psi_geometry": float(plan.geometry.psi) if plan else np.nan,
-               "stopped_at_touch_s": stop_at, "reseat_deg": float(np.degrees(reseat)), "point_k": point_k,
+               "stopped_at_touch_s": stop_at, "point_k": point_k,
                "phi": pivot_phi,
                # the live end state, for an episode that continues (phase 2): read, never rerun
                "state": {"data": data, "wiring": wiring, "pinch": pinch_ctrl, "arm": arm_ctrl,
