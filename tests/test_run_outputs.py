@@ -110,13 +110,45 @@ def test_a_sweep_run_renders_and_writes_nothing(tmp_path, monkeypatch) -> None:
 
 
 def test_a_full_episode_reports_the_phase_2_metrics_of_issue_4() -> None:
+    """phases = "lift": through lift, present and hold, no disturbance test (whatever `disturbance` says)."""
     from knifegrip.episode import PHASE2_METRICS  # noqa: PLC0415
+    from knifegrip.sim.pivot_episode import PHASES  # noqa: PLC0415
 
-    report = run_scenario(override(Scenario(knife="chef"), {"disturbance": False}))
+    report = run_scenario(override(Scenario(knife="chef"), {"phases": "lift", "disturbance": True}))
     metrics, phase2 = report["metrics"], report["phase2"]
+    names = [p["name"] for p in report["phases"]]
+    assert names[:len(PHASES)] == list(PHASES) and names[-4:] == ["tighten", "lift", "present", "hold_present"]
     assert report["success"] and phase2["grasp_type"] == "fallback pinch-wrap"  # not a power grasp
-    for key in set(PHASE2_METRICS) - {"disturbance_limits"}:  # the search was not asked for
+    assert set(PHASE2_METRICS) <= set(metrics) and metrics["disturbance_limits"] is None  # not run: null
+    assert "disturbance_limits" not in phase2
+    for key in set(PHASE2_METRICS) - {"disturbance_limits"}:
         assert metrics[key] == phase2[key], key
     assert metrics["lift_height_m"] >= 0.10  # the lowest point of the knife 10 cm above the board
     assert {"rh_C_thdistal", "rh_C_ffdistal"} <= set(metrics["power_grasp_links"])
     assert metrics["hold_drift_m"] < 0.005 and metrics["hold_drift_deg"] < 3.0
+
+
+def test_phases_grasp_stops_once_the_grasp_is_formed() -> None:
+    """phases = "grasp": phase 2 ends after the tighten (issue 4's phase 5); the metrics of the
+    lift, present, hold and disturbance test are null, the grasp's are there."""
+    from knifegrip.episode import PHASE2_METRICS  # noqa: PLC0415
+
+    report = run_scenario(override(Scenario(knife="chef"), {"phases": "grasp"}))
+    names = [p["name"] for p in report["phases"]]
+    assert names[-1] == "tighten" and not {"lift", "present", "hold_present"} & set(names)
+    assert names.index("wrap") < names.index("cage") < names.index("tighten")
+    metrics = report["metrics"]
+    assert report["success"] and set(PHASE2_METRICS) <= set(metrics)
+    for key in ("lift_height_m", "hold_drift_m", "hold_drift_deg", "present_pose_error_deg", "disturbance_limits"):
+        assert metrics[key] is None, key
+    assert metrics["grasp_type"] == "fallback pinch-wrap"
+    assert {"rh_C_thdistal", "rh_C_ffdistal"} <= set(metrics["power_grasp_links"])  # the pinch is kept
+    assert metrics["phase2_knife_motion_m"] is not None
+
+
+def test_phases_pivot_reports_phase_2_metrics_as_null() -> None:
+    from knifegrip.episode import PHASE2_METRICS  # noqa: PLC0415
+
+    report = run_scenario(override(Scenario(), SHORT))
+    assert "phase2" not in report and all(report["metrics"][k] is None for k in PHASE2_METRICS)
+    assert "wrap" not in [p["name"] for p in report["phases"]]

@@ -85,7 +85,7 @@ def test_changed_fields_reach_the_simulations_settings() -> None:
         ({"timing": {"t12": -1.0}}, "timing.t12"),
         ({"arm": {"kd": [1.0, 1.0, 1.0, 1.0, 1.0, -1.0]}}, "arm.kd"),  # ArmControllerConfig's check
         ({"pivot": {"kappa": 1.5}}, "pivot.kappa"),
-        ({"phases": "lift"}, "phases"),
+        ({"phases": "present"}, "phases"),
         ({"knife": "spork"}, "knife"),
         ({"mu": float("nan")}, "mu"),
     ],

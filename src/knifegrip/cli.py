@@ -79,8 +79,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--knife", default=None, help="built-in knife name or a knife file (.toml) (default chef)")
     _add_contact_flags(p)
     p.add_argument("--seed", type=int, default=None, help="recorded in the report (the episode is deterministic)")
-    p.add_argument("--phases", choices=("pivot", "settle", "all"), default=None,
-                   help="pivot: approach, pinch and pivot (phase 1, default); settle: only let the knife settle; all: phase 1 + phase 2 (wrap, cage, release, lift, present, hold)")
+    p.add_argument("--phases", choices=("pivot", "settle", "grasp", "lift", "all"), default=None,
+                   help="how far to run: settle (only let the knife settle), pivot (approach, pinch and pivot: phase 1), "
+                        "grasp (phase 1 + phase 2 until the grasp is formed: wrap, cage, release, tighten), "
+                        "lift (also lift, present and hold), all (also the disturbance test; the default)")
     p.add_argument("--disturbance", action=argparse.BooleanOptionalAction, default=None,
                    help="with --phases all: the disturbance test after the hold (12 pulse directions, default on)")
     p.add_argument("--squeeze", type=float, default=None, help="per-finger squeeze [N] (default: inside the squeeze window)")

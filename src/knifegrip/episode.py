@@ -7,8 +7,8 @@ What a run writes into its directory::
     report.json       the report (below)
     scenario.toml     the resolved scenario, defaults included (`scenario_to_toml`)
     scene.xml         the compiled scene as MJCF
-    timeseries.npz    every control tick (`knifegrip.sim.episode_log`; phases = "all" appends
-                      phase 2's rows, `knifegrip.sim.grasp_timeseries`)
+    timeseries.npz    every control tick (`knifegrip.sim.episode_log`; phases = "grasp", "lift"
+                      or "all" append phase 2's rows, `knifegrip.sim.grasp_timeseries`)
     *.png             the plots (unless outputs.plots is false)
     episode.mp4       the video, if outputs.video (`knifegrip.report.video`)
     final_grasp.png   the final state from outputs.camera, unless outputs.html is false
@@ -123,10 +123,10 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     phase2 = None
     log = result.log
     meta_extra: dict = {}
-    if scenario.phases == "all" and result.success:
+    if scenario.phases in PHASE2_STOPS and result.success:
         from knifegrip.sim.power_grasp_episode import run_power_grasp  # noqa: PLC0415
 
-        grasp = run_power_grasp(built, result, observer=observer)
+        grasp = run_power_grasp(built, result, observer=observer, stop_after=PHASE2_STOPS[scenario.phases])
         records += grasp.phases
         from knifegrip.geometry import mass_properties  # noqa: PLC0415
         from knifegrip.sim.grasp_timeseries import merge_logs  # noqa: PLC0415
@@ -137,7 +137,7 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
                   "release_attempt": grasp.release_attempt, **grasp.metrics}
         if success and not grasp.success:
             success, reason = False, f"phase 2: {grasp.reason}"
-        if grasp.success and scenario.disturbance:
+        if grasp.success and scenario.disturbance and scenario.phases == "all":
             from knifegrip.sim.disturbance import disturbance_limits  # noqa: PLC0415
 
             phase2.update(disturbance_limits(grasp.episode))
@@ -162,8 +162,13 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     }
     if phase2 is not None:
         report["phase2"] = phase2
-        metrics.update({k: phase2[k] for k in PHASE2_METRICS if k in phase2})
+    # issue 4's names are always there; null for a phase that did not run (or failed before it)
+    metrics.update({k: (phase2 or {}).get(k) for k in PHASE2_METRICS})
     return report, log, meta
+
+
+PHASE2_STOPS = {"grasp": "grasp", "lift": "hold", "all": "hold"}
+"""`Scenario.phases` values that run phase 2, and where `run_power_grasp` stops for each."""
 
 
 PHASE2_METRICS = ("grasp_type", "power_grasp_links", "phase2_knife_motion_m", "phase2_knife_motion_deg",

@@ -204,8 +204,10 @@ class Scenario(_Section):
     """Knife-finger torsional friction coefficient [m]."""
     squeeze_N: Positive | None = None
     """Per-finger squeeze [N]; unset: chosen inside the squeeze window."""
-    phases: Literal["pivot", "settle", "all"] = "all"
-    """How far the episode runs: settle only, phase 1 (pivot), or phase 1 + phase 2 (all, the default)."""
+    phases: Literal["pivot", "settle", "grasp", "lift", "all"] = "all"
+    """How far the episode runs: settle only; phase 1 (pivot); phase 1 + phase 2 up to the formed
+    grasp (grasp: wrap, cage, release attempt, tighten); through lift, present and hold (lift); or
+    everything, the disturbance test included when `disturbance` (all, the default)."""
     disturbance: bool = True
     """With phases = "all" and a held knife: the disturbance test after the hold (issue 4, step 8)."""
     seed: Annotated[int, Field(ge=0)] = 0

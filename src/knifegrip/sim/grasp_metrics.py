@@ -69,6 +69,9 @@ def grasp_metrics(ep, board_ref) -> dict:
     wrap = log.rows("wrap")
     if len(wrap):
         out["wrap_links"] = links_touching(ep, wrap[-1])
+    grasp = np.concatenate([log.rows(name) for name in ("enclose", "tighten")])
+    if len(grasp):  # issue 4: the links touching at the end of phase 5 (the grasp formed)
+        out["power_grasp_links"] = links_touching(ep, int(grasp.max()))
     for name in ("lift", "present", "hold_present"):
         rows = log.rows(name)
         if len(rows):
@@ -80,7 +83,7 @@ def grasp_metrics(ep, board_ref) -> dict:
     hold = log.rows("hold_present")
     if len(hold):
         out["hold_drift_m"], out["hold_drift_deg"] = out["hold_present_drift_m"], out["hold_present_drift_deg"]
-        out["power_grasp_links"] = links_touching(ep, hold[-1])
+        out["hold_links"] = links_touching(ep, hold[-1])
         out["hold_link_force_N"] = {ep.names[k]: float(log.link_force[hold[-1], k])
                                     for k in np.flatnonzero(log.link_force[hold[-1]] > CONTACT_N)}
         out["min_board_gap_m"] = float(log.board_gap[hold].min())

@@ -336,8 +336,14 @@ def wrap_joints(ep: _Episode) -> dict[str, list[WrapJoint]]:
 
 
 def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = GraspSettings(),
-                    observer: TickObserver | None = None) -> GraspRun:
-    """Continue a successful phase-1 run (its live state in `pivot.extra["state"]`)."""
+                    observer: TickObserver | None = None, stop_after: str = "hold") -> GraspRun:
+    """Continue a successful phase-1 run (its live state in `pivot.extra["state"]`).
+
+    stop_after: "hold" (default) runs every phase through the hold; "grasp" stops once the grasp
+    is formed (after the tighten, the end of phase 5 of issue 4), a success if it formed.
+    """
+    if stop_after not in ("grasp", "hold"):
+        raise ValueError(f"stop_after must be 'grasp' or 'hold', not {stop_after!r}")
     ep = _Episode(scene, pivot, settings, observer)
     s = settings
     hold_target = lambda t: ep.palm_target  # noqa: E731
@@ -430,6 +436,8 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
 
     if not ep.run_phase("tighten", hold_target, tightened, s.tighten + 0.5, on_board):
         return fail(ep.phases[-1].reason)
+    if stop_after == "grasp":
+        return GraspRun(True, "", grasp_type, ep.phases, ep.log, _metrics(ep, board_ref), attempt, ep)
 
     # lift
     palm_ref = ep.knife_in_palm()
