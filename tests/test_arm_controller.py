@@ -414,6 +414,26 @@ def test_config_rejects_bad_gains() -> None:
         ArmControllerConfig(load="magic")  # type: ignore[arg-type]
 
 
+def test_set_damping_acts_on_the_velocity_error_only_and_rejects_bad_values(model: mujoco.MjModel) -> None:
+    layout = _layout(model)
+    data = mujoco.MjData(model)
+    sensors = Sensors(model, layout)
+    rng = np.random.default_rng(5)
+    data.qvel[layout.arm_dof] = rng.uniform(-0.5, 0.5, 6)
+    mujoco.mj_forward(model, data)
+    reading = sensors.read(data)
+    a, b = ArmController(model, layout), ArmController(model, layout)
+    pos, rot = data.xpos[model.body("rh_palm").id].copy(), data.xmat[model.body("rh_palm").id].reshape(3, 3).copy()
+    target = hold_pose(pos, rot)
+    still_arm = a.joint_torques(reading, target)
+    b.set_damping([60.0] * 6)
+    assert not np.allclose(b.joint_torques(reading, target), still_arm)  # the arm moves: more damping
+    with pytest.raises(ParameterError, match="kd"):
+        a.set_damping([1.0] * 5)
+    with pytest.raises(ParameterError, match="kd"):
+        a.set_damping([-1.0] * 6)
+
+
 def test_hold_pose_target_is_at_rest() -> None:
     target: PoseTarget = hold_pose([0.1, 0.2, 0.3], np.eye(3))
     assert not target.linear_velocity.any() and not target.angular_acceleration.any()

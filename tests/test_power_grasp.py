@@ -36,8 +36,10 @@ def test_the_point_stays_on_the_board_through_the_wrap(chef_phase2):
     pivot, grasp = chef_phase2
     rows = grasp.log.rows("wrap")
     assert np.max(grasp.log.tip[rows, 2] - pivot.p0[2]) < 0.002
-    assert grasp.metrics["wrap_knife_motion_m"] < 0.02  # measured 8.1 mm (issue 4 asks 5 mm: not met yet)
-    assert grasp.metrics["wrap_knife_motion_deg"] < 5.0  # measured 4.2 deg (6.9 at the pivot's squeeze)
+    # issue 4: the knife "remains still" (5 mm, 5 deg vs the board); the wrap alone, on the
+    # fallback route (the failed release attempt is undone and counted separately)
+    assert grasp.metrics["wrap_knife_motion_m"] < 0.005
+    assert grasp.metrics["wrap_knife_motion_deg"] < 5.0
 
 
 def test_cage_brings_xi_below_atan_mu(chef_phase2):

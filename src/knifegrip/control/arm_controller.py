@@ -280,6 +280,14 @@ class ArmController:
         arm, d = self._arm, self._data
         return self._mass[self._arm_block].copy(), d.qfrc_bias[arm] - d.qfrc_passive[arm]
 
+    def set_damping(self, kd: Sequence[float]) -> None:
+        """Replace K_a,d (6 diagonal entries [1/s]) from now on."""
+        kd = np.asarray(kd, dtype=float)
+        if kd.shape != (6,) or not np.all(np.isfinite(kd)) or np.any(kd < 0):
+            raise ParameterError(f"kd must be 6 finite non-negative numbers, got {kd!r}")
+        self._kd = kd.copy()
+        self._kd_l = self._kd.tolist()
+
     def joint_torques(self, reading: Reading, target: PoseTarget) -> np.ndarray:
         """tau_a for the six arm joints [N m] (before actuator limits), eq. (6) inverted."""
         # Element-wise arithmetic runs on Python floats (the same IEEE operations as numpy's,

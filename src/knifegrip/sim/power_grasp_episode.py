@@ -98,6 +98,21 @@ class GraspSettings:
     wrap the wrapped fingertips rolled the knife about its long axis in the pinch (10 deg
     within 1 s of the lift at 0.03-0.3 N m) and only the opened pinch carried it; with
     `wrap_squeeze` the wrap is kept."""
+    arm_kd: float | None = 60.0
+    """Task-space damping K_a,d of the arm from the start of phase 2 on [1/s] (None: phase 1's,
+    the paper's 20, damping ratio 0.32 at K_p = 1000; 60 is 0.95). At 20 the palm wobbles
+    0.2-2 mm / 0.1-1.2 deg holding still and the knife's point rocks and slides with it (bread,
+    pivot's squeeze, 3 s still: point 8.0 mm; at 40: 0.6 mm)."""
+    align_squeeze: bool = True
+    """The thumb pushes along the contact line its and the index's tactile pads sense at the
+    start of phase 2 instead of the pivot's normal n1 (chef: 6.9 deg apart), so a harder
+    squeeze is a pure pair and puts no couple on the knife."""
+    index_pushback: bool = True
+    """In wrap, cage and release the index (position control) adds to its feed-forward the
+    thumb's felt force beyond the pivot's, along the squeeze line, as phase 1's preload does,
+    instead of yielding on its spring: ramping to `wrap_squeeze` without it lifts the point off
+    the board (chef, 2 s still: airborne 74-80 % of the ticks, up to 1-1.5 mm). Off from the
+    tighten on (kept through the lift, the chef left the hand in the lift)."""
     tighten: float = 1.0
     """Ramp time of the squeeze and of the wrap torque (or opening) before the lift [s]."""
 
@@ -163,6 +178,18 @@ class _Episode:
             "thumb_normal": R.T @ cmd.thumb_normal, "thumb_ff": R.T @ cmd.thumb_feedforward,
             "index_ff": R.T @ cmd.index_feedforward, "force": cmd.thumb_force,
         }
+        if settings.align_squeeze:
+            # squeeze along the line between the two contacts the tactile pads sense, so that a
+            # harder squeeze is a pure pair (no couple about the knife)
+            tp = reading.tactile_point
+            line = tp[self.ff_slot] - tp[self.th_slot]
+            if np.all(np.isfinite(line)) and np.linalg.norm(line) > 1e-3:
+                self._cmd_palm["thumb_normal"] = R.T @ (line / np.linalg.norm(line))
+        self._f_pivot = float(reading.tactile_normal_force[self.th_slot])
+        """The squeeze the thumb's pad felt at the end of the pivot [N]."""
+        self.phase_now = "wrap"
+        if settings.arm_kd is not None:
+            self.arm.set_damping([settings.arm_kd] * 6)
         self.hand_mode = "pinch"  # or "joints"
         self._spec = mujoco.mjtState.mjSTATE_INTEGRATION
         self._pre_step = np.empty(mujoco.mj_stateSize(self.model, self._spec))
@@ -211,7 +238,13 @@ class _Episode:
         pts = [p + R @ c["thumb_point"], p + R @ c["index_point"]]
         vel = [target.linear_velocity + np.cross(target.angular_velocity, x - p) for x in pts]
         force = c["force"]
-        return FingerCommand(pts[0], pts[1], R @ c["thumb_normal"], force, R @ c["thumb_ff"], R @ c["index_ff"],
+        index_ff = R @ c["index_ff"]
+        if self.settings.index_pushback and self.phase_now in ("wrap", "cage", "release"):
+            # the index (position control) pushes back with the squeeze the thumb's pad feels
+            # beyond the pivot's, as in phase 1's preload, instead of yielding on its spring
+            felt = float(self.reading.tactile_normal_force[self.th_slot])
+            index_ff = index_ff - (felt - self._f_pivot) * (R @ c["thumb_normal"])
+        return FingerCommand(pts[0], pts[1], R @ c["thumb_normal"], force, R @ c["thumb_ff"], index_ff,
                              vel[0], vel[1])
 
     def hand_torques(self, reading: Reading, target) -> np.ndarray:
@@ -231,6 +264,7 @@ class _Episode:
 
     # -- one tick --------------------------------------------------------------------------
     def tick(self, phase: str, arm_target) -> None:
+        self.phase_now = phase
         reading = self.reading
         arm_tau = self.arm.joint_torques(reading, arm_target)
         hand_tau = self.hand_torques(reading, arm_target)
