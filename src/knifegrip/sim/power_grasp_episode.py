@@ -88,10 +88,13 @@ class GraspSettings:
     """Thumb normal force for the lift and after [N] (raised after the pivot, whose upper bound
     2 eta F < tau_g no longer applies; grasp_findings.md). Chef: 6-10 N let the knife turn 10 deg
     in the hand within 1 s of the lift, 12 N lifted it with 8.3 deg, 14 N with 6.0 deg."""
-    lift_wrap_torque: float = 0.2
+    lift_wrap_torque: float = 0.4
     """Torque the wrapped joints of fingers 3-5 press with from the tighten on [N m] (unless
     opened). Chef (squeeze 10 N in the wrap): 0.1 N m held every disturbance but +rx at the
-    issue's targets (0.094 < 0.096 N m), 0.2 N m all twelve."""
+    issue's targets (0.094 < 0.096 N m), 0.2 N m all twelve. With the damped arm
+    (`arm_kd`): 0.3 and 0.4 raise most limits on every knife (bread −rx 0.09 → 0.145, −rz 0.078
+    → 0.098 N m at 0.4) and the cleaver completes at 0.4 only (lost in the present at 0.2, 0.3
+    and 0.5)."""
     wrap_open: float = 0.0
     """The wrapped joints of fingers 3-5 open by this before the lift [rad]; 0 keeps the wrap
     ("fallback pinch-wrap"), > 0 gives the "fallback pinch". With the pivot's squeeze in the
