@@ -31,7 +31,7 @@ from scipy.spatial.transform import Rotation
 from knifegrip.control.finger_controller import FingerCommand
 from knifegrip.control.sensing import Reading
 from knifegrip.control.wrap import WrapCloser, WrapJoint, WrapSettings
-from knifegrip.geometry import mass_properties, point_p0
+from knifegrip.geometry import handle_end, mass_properties, point_p0
 from knifegrip.sim.grasp_log import GraspLog
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
 from knifegrip.sim.poses import TurnAbout, still
@@ -71,6 +71,11 @@ class GraspSettings:
     release_duration: float = 0.6
     release_check: float = 0.5
     """Time after the release the knife must stay in the hand [s]."""
+    release_still_m: float | None = 0.005
+    release_still_deg: float = 5.0
+    """The release also fails as soon as the (sensed) knife moves more than this relative to the
+    board (issue 4: it stays within 5 mm / 5° in phases 1-5); None: only `drop_m` / `drop_deg`
+    relative to the palm (the attempt then turned it ≈ 9.5° on every knife before failing)."""
     lift_height: float = 0.13
     """[m]"""
     lift_duration: float = 4.0
@@ -116,6 +121,11 @@ class GraspSettings:
     instead of yielding on its spring: ramping to `wrap_squeeze` without it lifts the point off
     the board (chef, 2 s still: airborne 74-80 % of the ticks, up to 1-1.5 mm). Off from the
     tighten on (kept through the lift, the chef left the hand in the lift)."""
+    tighten_wrap_torque: float | None = None
+    """Wrap press in the tighten, on the board [N m], ramped to `lift_wrap_torque` over the lift
+    (None: `lift_wrap_torque` from the tighten on)."""
+    pushback_phases: tuple[str, ...] = ("wrap", "cage", "release")
+    """The phases `index_pushback` acts in."""
     tighten: float = 1.0
     """Ramp time of the squeeze and of the wrap torque (or opening) before the lift [s]."""
 
@@ -242,7 +252,7 @@ class _Episode:
         vel = [target.linear_velocity + np.cross(target.angular_velocity, x - p) for x in pts]
         force = c["force"]
         index_ff = R @ c["index_ff"]
-        if self.settings.index_pushback and self.phase_now in ("wrap", "cage", "release"):
+        if self.settings.index_pushback and self.phase_now in self.settings.pushback_phases:
             # the index (position control) pushes back with the squeeze the thumb's pad feels
             # beyond the pivot's, as in phase 1's preload, instead of yielding on its spring
             felt = float(self.reading.tactile_normal_force[self.th_slot])
@@ -460,7 +470,9 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
     ref0 = {c: float(ep.pinch.hold_ref[c]) for joints in wrap_joints(ep).values() for c in
             [j.column for j in joints] + [j.follower for j in joints if j.follower is not None]}
     touched = {c for c in ref0 if ep.reading.hand_q[c] > 0.05}
-    extra = -s.wrap_open if s.wrap_open > 0.0 else (s.lift_wrap_torque - s.wrap.squeeze) / s.wrap.kp
+    on_board_torque = s.lift_wrap_torque if s.tighten_wrap_torque is None else s.tighten_wrap_torque
+    extra = -s.wrap_open if s.wrap_open > 0.0 else (on_board_torque - s.wrap.squeeze) / s.wrap.kp
+    extra_lift = -s.wrap_open if s.wrap_open > 0.0 else (s.lift_wrap_torque - s.wrap.squeeze) / s.wrap.kp
     if s.wrap_open > 0.0:
         grasp_type = "fallback pinch"
 
@@ -490,7 +502,12 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
     lift = TurnAbout(start.position, start.position, start.rotation, np.zeros(3), np.array([0.0, 0.0, s.lift_height]),
                      s.lift_duration, float(ep.data.time))
 
+    t_lift = float(ep.data.time)
+
     def lifted() -> str | None:
+        if extra_lift != extra:  # the wrap presses harder once the knife leaves the board
+            a = min((ep.data.time - t_lift) / s.lift_duration, 1.0)
+            ep.set_refs({c: ref0[c] + extra + a * (extra_lift - extra) for c in touched})
         if ep.data.time < lift.end_time + s.dwell - 1e-9:
             return None
         gap = ep.board_gap()
@@ -572,6 +589,10 @@ def _try_release(ep: _Episode, hold_target) -> dict:
     t0 = float(ep.data.time)
     palm_ref = ep.knife_in_palm()
     worst = [0.0, 0.0]
+    probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
+    board_ref = (r.knife_pos.copy(), r.knife_rot.copy())
+    board_ref_pts = board_ref[0] + probes @ board_ref[1].T
+    still = [0.0, 0.0]  # the knife's motion relative to the board (sensed)
 
     t_judge = t0 + s.release_duration + s.release_check - 1e-9
 
@@ -581,6 +602,9 @@ def _try_release(ep: _Episode, hold_target) -> dict:
         pos, rot = ep.knife_in_palm()
         worst[0] = max(worst[0], float(np.linalg.norm(pos - palm_ref[0])))
         worst[1] = max(worst[1], _rotation_deg(rot @ palm_ref[1].T))
+        k = ep.reading
+        still[0] = max(still[0], float(np.max(np.linalg.norm(k.knife_pos + probes @ k.knife_rot.T - board_ref_pts, axis=1))))
+        still[1] = max(still[1], _rotation_deg(k.knife_rot @ board_ref[1].T))
         if ep.data.time >= t_judge and ep.reading.tactile_normal_force.sum() > 0.0:
             return "thumb and index released, the knife stayed in the hand"
         return None
@@ -588,6 +612,10 @@ def _try_release(ep: _Episode, hold_target) -> dict:
     def kept() -> str:
         if ep.data.time >= t_judge and ep.reading.tactile_normal_force.sum() <= 0.0:
             return "the paper's release (III-C) failed: with thumb and index open no hand link touches the knife"
+        if s.release_still_m is not None and (still[0] > s.release_still_m or still[1] > s.release_still_deg):
+            return (f"the paper's release (III-C) failed: with thumb and index opening the knife moved "
+                    f"{1000 * still[0]:.1f} mm / {still[1]:.1f}° relative to the board (the knife must stay "
+                    f"within {1000 * s.release_still_m:g} mm / {s.release_still_deg:g}° until the grasp is formed)")
         if worst[0] > s.drop_m or worst[1] > s.drop_deg:
             return (f"the paper's release (III-C) failed: with thumb and index open the knife moved "
                     f"{1000 * worst[0]:.0f} mm / {worst[1]:.0f}° relative to the palm")
