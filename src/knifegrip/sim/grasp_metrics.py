@@ -51,11 +51,11 @@ def grasp_metrics(ep, board_ref) -> dict:
     log = ep.log
     probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
     out: dict = {}
-    # stillness relative to the board: wrap and release (the cage turns the knife with the hand
-    # about its point on purpose: there the point's slip on the board is what must stay small)
-    still_rows = np.concatenate([log.rows("wrap"), log.rows("release")])
+    # stillness relative to the board (issue 4, phases 1-5), each phase from its own start: wrap,
+    # release (the attempt, if tried) and tighten (the fallback's phase 5); the cage turns the knife
+    # with the hand about its point on purpose: there the point's slip on the board is what counts
     worst_m = worst_deg = 0.0
-    for name in ("wrap", "release"):
+    for name in ("wrap", "release", "tighten"):
         m, d = _motion_vs_board(log, log.rows(name), probes)
         out[f"{name}_knife_motion_m"], out[f"{name}_knife_motion_deg"] = m, d
         worst_m, worst_deg = max(worst_m, m), max(worst_deg, d)
@@ -65,7 +65,6 @@ def grasp_metrics(ep, board_ref) -> dict:
         out["cage_knife_vs_palm_m"], out["cage_knife_vs_palm_deg"] = _drift_vs_palm(log, cage)
         out["cage"] = getattr(ep, "cage", None)
     out["phase2_knife_motion_m"], out["phase2_knife_motion_deg"] = worst_m, worst_deg
-    del still_rows
     wrap = log.rows("wrap")
     if len(wrap):
         out["wrap_links"] = links_touching(ep, wrap[-1])

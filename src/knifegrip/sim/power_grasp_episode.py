@@ -121,9 +121,11 @@ class GraspSettings:
     instead of yielding on its spring: ramping to `wrap_squeeze` without it lifts the point off
     the board (chef, 2 s still: airborne 74-80 % of the ticks, up to 1-1.5 mm). Off from the
     tighten on (kept through the lift, the chef left the hand in the lift)."""
-    tighten_wrap_torque: float | None = None
+    tighten_wrap_torque: float | None = 0.2
     """Wrap press in the tighten, on the board [N m], ramped to `lift_wrap_torque` over the lift
-    (None: `lift_wrap_torque` from the tighten on)."""
+    (None: `lift_wrap_torque` from the tighten on). The harder press slides the point on the
+    board while it is still on it: tighten at 0.4 N m, chef 18.0 mm / 4.5°, bread 11.6, nakiri
+    11.6 mm; at 0.2 N m 11.2, 8.5, 6.9 mm, disturbance limits within a step of 0.4's."""
     pushback_phases: tuple[str, ...] = ("wrap", "cage", "release")
     """The phases `index_pushback` acts in."""
     tighten: float = 1.0
@@ -480,7 +482,7 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
         a = min((ep.data.time - t_start) / s.tighten, 1.0)
         ep._cmd_palm["force"] = f_start + a * (s.lift_squeeze - f_start)
         ep.set_refs({c: ref0[c] + a * extra for c in touched})
-        wrap = f"fingers 3-5 opened {s.wrap_open:g} rad" if s.wrap_open > 0.0 else f"wrap {s.lift_wrap_torque:g} N m"
+        wrap = f"fingers 3-5 opened {s.wrap_open:g} rad" if s.wrap_open > 0.0 else f"wrap {on_board_torque:g} N m"
         return f"thumb {s.lift_squeeze:g} N, {wrap}" if a >= 1.0 else None
 
     if not ep.run_phase("tighten", hold_target, tightened, s.tighten + 0.5, on_board):
