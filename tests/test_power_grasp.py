@@ -42,6 +42,15 @@ def test_the_point_stays_on_the_board_through_the_wrap(chef_phase2):
     assert grasp.metrics["wrap_knife_motion_deg"] < 5.0
 
 
+def test_the_tighten_keeps_the_knife_still_on_the_board(chef_phase2):
+    """The fallback's phase 5 (squeeze 14 N, the wrap pressing) happens on the board too."""
+    _, grasp = chef_phase2
+    tighten = next(p for p in grasp.phases if p.name == "tighten")
+    assert tighten.success, tighten.reason
+    assert grasp.metrics["tighten_knife_motion_m"] < 0.005 and grasp.metrics["tighten_knife_motion_deg"] < 5.0
+    assert grasp.metrics["phase2_knife_motion_m"] >= grasp.metrics["tighten_knife_motion_m"]
+
+
 def test_cage_brings_xi_below_atan_mu(chef_phase2):
     _, grasp = chef_phase2
     cage = next(p for p in grasp.phases if p.name == "cage")

@@ -116,18 +116,21 @@ class GraspSettings:
     start of phase 2 instead of the pivot's normal n1 (chef: 6.9 deg apart), so a harder
     squeeze is a pure pair and puts no couple on the knife."""
     index_pushback: bool = True
-    """In wrap, cage and release the index (position control) adds to its feed-forward the
-    thumb's felt force beyond the pivot's, along the squeeze line, as phase 1's preload does,
-    instead of yielding on its spring: ramping to `wrap_squeeze` without it lifts the point off
-    the board (chef, 2 s still: airborne 74-80 % of the ticks, up to 1-1.5 mm). Off from the
-    tighten on (kept through the lift, the chef left the hand in the lift)."""
+    """In `pushback_phases` the index (position control) adds to its feed-forward the thumb's
+    felt force beyond the pivot's, along the squeeze line, as phase 1's preload does, instead of
+    yielding on its spring: ramping to `wrap_squeeze` without it lifts the point off the board
+    (chef, 2 s still: airborne 74-80 % of the ticks, up to 1-1.5 mm); in the tighten it halves
+    the chef's slide (11.2 → 4.4 mm). It fades out over the lift (`pushback_fade_lift`): kept at
+    full strength through lift and hold it weakened the bread's limits."""
     tighten_wrap_torque: float | None = 0.2
     """Wrap press in the tighten, on the board [N m], ramped to `lift_wrap_torque` over the lift
     (None: `lift_wrap_torque` from the tighten on). The harder press slides the point on the
     board while it is still on it: tighten at 0.4 N m, chef 18.0 mm / 4.5°, bread 11.6, nakiri
     11.6 mm; at 0.2 N m 11.2, 8.5, 6.9 mm, disturbance limits within a step of 0.4's."""
-    pushback_phases: tuple[str, ...] = ("wrap", "cage", "release")
+    pushback_phases: tuple[str, ...] = ("wrap", "cage", "release", "tighten")
     """The phases `index_pushback` acts in."""
+    pushback_fade_lift: bool = True
+    """The push-back of the phase before the lift fades out linearly over the lift."""
     tighten: float = 1.0
     """Ramp time of the squeeze and of the wrap torque (or opening) before the lift [s]."""
 
@@ -203,6 +206,8 @@ class _Episode:
         self._f_pivot = float(reading.tactile_normal_force[self.th_slot])
         """The squeeze the thumb's pad felt at the end of the pivot [N]."""
         self.phase_now = "wrap"
+        self.pushback_fade = 0.0
+        """Share of the index's push-back outside `pushback_phases` (faded out over the lift)."""
         if settings.arm_kd is not None:
             self.arm.set_damping([settings.arm_kd] * 6)
         self.hand_mode = "pinch"  # or "joints"
@@ -254,11 +259,12 @@ class _Episode:
         vel = [target.linear_velocity + np.cross(target.angular_velocity, x - p) for x in pts]
         force = c["force"]
         index_ff = R @ c["index_ff"]
-        if self.settings.index_pushback and self.phase_now in self.settings.pushback_phases:
+        gain = 1.0 if self.phase_now in self.settings.pushback_phases else self.pushback_fade
+        if self.settings.index_pushback and gain > 0.0:
             # the index (position control) pushes back with the squeeze the thumb's pad feels
             # beyond the pivot's, as in phase 1's preload, instead of yielding on its spring
             felt = float(self.reading.tactile_normal_force[self.th_slot])
-            index_ff = index_ff - (felt - self._f_pivot) * (R @ c["thumb_normal"])
+            index_ff = index_ff - gain * (felt - self._f_pivot) * (R @ c["thumb_normal"])
         return FingerCommand(pts[0], pts[1], R @ c["thumb_normal"], force, R @ c["thumb_ff"], index_ff,
                              vel[0], vel[1])
 
@@ -507,6 +513,8 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
     t_lift = float(ep.data.time)
 
     def lifted() -> str | None:
+        if s.pushback_fade_lift:
+            ep.pushback_fade = max(1.0 - (ep.data.time - t_lift) / s.lift_duration, 0.0)
         if extra_lift != extra:  # the wrap presses harder once the knife leaves the board
             a = min((ep.data.time - t_lift) / s.lift_duration, 1.0)
             ep.set_refs({c: ref0[c] + extra + a * (extra_lift - extra) for c in touched})
