@@ -31,7 +31,7 @@ from scipy.spatial.transform import Rotation
 from knifegrip.control.finger_controller import FingerCommand
 from knifegrip.control.sensing import Reading
 from knifegrip.control.wrap import WrapCloser, WrapJoint, WrapSettings
-from knifegrip.geometry import mass_properties, point_p0
+from knifegrip.geometry import handle_end, mass_properties, point_p0
 from knifegrip.sim.grasp_log import GraspLog
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
 from knifegrip.sim.poses import TurnAbout, still
@@ -71,6 +71,11 @@ class GraspSettings:
     release_duration: float = 0.6
     release_check: float = 0.5
     """Time after the release the knife must stay in the hand [s]."""
+    release_still_m: float | None = 0.005
+    release_still_deg: float = 5.0
+    """The release also fails as soon as the (sensed) knife moves more than this relative to the
+    board (issue 4: it stays within 5 mm / 5° in phases 1-5); None: only `drop_m` / `drop_deg`
+    relative to the palm (the attempt then turned it ≈ 9.5° on every knife before failing)."""
     lift_height: float = 0.13
     """[m]"""
     lift_duration: float = 4.0
@@ -88,16 +93,44 @@ class GraspSettings:
     """Thumb normal force for the lift and after [N] (raised after the pivot, whose upper bound
     2 eta F < tau_g no longer applies; grasp_findings.md). Chef: 6-10 N let the knife turn 10 deg
     in the hand within 1 s of the lift, 12 N lifted it with 8.3 deg, 14 N with 6.0 deg."""
-    lift_wrap_torque: float = 0.2
+    lift_wrap_torque: float = 0.4
     """Torque the wrapped joints of fingers 3-5 press with from the tighten on [N m] (unless
     opened). Chef (squeeze 10 N in the wrap): 0.1 N m held every disturbance but +rx at the
-    issue's targets (0.094 < 0.096 N m), 0.2 N m all twelve."""
+    issue's targets (0.094 < 0.096 N m), 0.2 N m all twelve. With the damped arm
+    (`arm_kd`): 0.3 and 0.4 raise most limits on every knife (bread −rx 0.09 → 0.145, −rz 0.078
+    → 0.098 N m at 0.4) and the cleaver completes at 0.4 only (lost in the present at 0.2, 0.3
+    and 0.5)."""
     wrap_open: float = 0.0
     """The wrapped joints of fingers 3-5 open by this before the lift [rad]; 0 keeps the wrap
     ("fallback pinch-wrap"), > 0 gives the "fallback pinch". With the pivot's squeeze in the
     wrap the wrapped fingertips rolled the knife about its long axis in the pinch (10 deg
     within 1 s of the lift at 0.03-0.3 N m) and only the opened pinch carried it; with
     `wrap_squeeze` the wrap is kept."""
+    arm_kd: float | None = 60.0
+    """Task-space damping K_a,d of the arm from the start of phase 2 on [1/s] (None: phase 1's,
+    the paper's 20, damping ratio 0.32 at K_p = 1000; 60 is 0.95). At 20 the palm wobbles
+    0.2-2 mm / 0.1-1.2 deg holding still and the knife's point rocks and slides with it (bread,
+    pivot's squeeze, 3 s still: point 8.0 mm; at 40: 0.6 mm)."""
+    align_squeeze: bool = True
+    """The thumb pushes along the contact line its and the index's tactile pads sense at the
+    start of phase 2 instead of the pivot's normal n1 (chef: 6.9 deg apart), so a harder
+    squeeze is a pure pair and puts no couple on the knife."""
+    index_pushback: bool = True
+    """In `pushback_phases` the index (position control) adds to its feed-forward the thumb's
+    felt force beyond the pivot's, along the squeeze line, as phase 1's preload does, instead of
+    yielding on its spring: ramping to `wrap_squeeze` without it lifts the point off the board
+    (chef, 2 s still: airborne 74-80 % of the ticks, up to 1-1.5 mm); in the tighten it halves
+    the chef's slide (11.2 → 4.4 mm). It fades out over the lift (`pushback_fade_lift`): kept at
+    full strength through lift and hold it weakened the bread's limits."""
+    tighten_wrap_torque: float | None = 0.2
+    """Wrap press in the tighten, on the board [N m], ramped to `lift_wrap_torque` over the lift
+    (None: `lift_wrap_torque` from the tighten on). The harder press slides the point on the
+    board while it is still on it: tighten at 0.4 N m, chef 18.0 mm / 4.5°, bread 11.6, nakiri
+    11.6 mm; at 0.2 N m 11.2, 8.5, 6.9 mm, disturbance limits within a step of 0.4's."""
+    pushback_phases: tuple[str, ...] = ("wrap", "cage", "release", "tighten")
+    """The phases `index_pushback` acts in."""
+    pushback_fade_lift: bool = True
+    """The push-back of the phase before the lift fades out linearly over the lift."""
     tighten: float = 1.0
     """Ramp time of the squeeze and of the wrap torque (or opening) before the lift [s]."""
 
@@ -163,6 +196,20 @@ class _Episode:
             "thumb_normal": R.T @ cmd.thumb_normal, "thumb_ff": R.T @ cmd.thumb_feedforward,
             "index_ff": R.T @ cmd.index_feedforward, "force": cmd.thumb_force,
         }
+        if settings.align_squeeze:
+            # squeeze along the line between the two contacts the tactile pads sense, so that a
+            # harder squeeze is a pure pair (no couple about the knife)
+            tp = reading.tactile_point
+            line = tp[self.ff_slot] - tp[self.th_slot]
+            if np.all(np.isfinite(line)) and np.linalg.norm(line) > 1e-3:
+                self._cmd_palm["thumb_normal"] = R.T @ (line / np.linalg.norm(line))
+        self._f_pivot = float(reading.tactile_normal_force[self.th_slot])
+        """The squeeze the thumb's pad felt at the end of the pivot [N]."""
+        self.phase_now = "wrap"
+        self.pushback_fade = 0.0
+        """Share of the index's push-back outside `pushback_phases` (faded out over the lift)."""
+        if settings.arm_kd is not None:
+            self.arm.set_damping([settings.arm_kd] * 6)
         self.hand_mode = "pinch"  # or "joints"
         self._spec = mujoco.mjtState.mjSTATE_INTEGRATION
         self._pre_step = np.empty(mujoco.mj_stateSize(self.model, self._spec))
@@ -211,7 +258,14 @@ class _Episode:
         pts = [p + R @ c["thumb_point"], p + R @ c["index_point"]]
         vel = [target.linear_velocity + np.cross(target.angular_velocity, x - p) for x in pts]
         force = c["force"]
-        return FingerCommand(pts[0], pts[1], R @ c["thumb_normal"], force, R @ c["thumb_ff"], R @ c["index_ff"],
+        index_ff = R @ c["index_ff"]
+        gain = 1.0 if self.phase_now in self.settings.pushback_phases else self.pushback_fade
+        if self.settings.index_pushback and gain > 0.0:
+            # the index (position control) pushes back with the squeeze the thumb's pad feels
+            # beyond the pivot's, as in phase 1's preload, instead of yielding on its spring
+            felt = float(self.reading.tactile_normal_force[self.th_slot])
+            index_ff = index_ff - gain * (felt - self._f_pivot) * (R @ c["thumb_normal"])
+        return FingerCommand(pts[0], pts[1], R @ c["thumb_normal"], force, R @ c["thumb_ff"], index_ff,
                              vel[0], vel[1])
 
     def hand_torques(self, reading: Reading, target) -> np.ndarray:
@@ -231,6 +285,7 @@ class _Episode:
 
     # -- one tick --------------------------------------------------------------------------
     def tick(self, phase: str, arm_target) -> None:
+        self.phase_now = phase
         reading = self.reading
         arm_tau = self.arm.joint_torques(reading, arm_target)
         hand_tau = self.hand_torques(reading, arm_target)
@@ -336,8 +391,14 @@ def wrap_joints(ep: _Episode) -> dict[str, list[WrapJoint]]:
 
 
 def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = GraspSettings(),
-                    observer: TickObserver | None = None) -> GraspRun:
-    """Continue a successful phase-1 run (its live state in `pivot.extra["state"]`)."""
+                    observer: TickObserver | None = None, stop_after: str = "hold") -> GraspRun:
+    """Continue a successful phase-1 run (its live state in `pivot.extra["state"]`).
+
+    stop_after: "hold" (default) runs every phase through the hold; "grasp" stops once the grasp
+    is formed (after the tighten, the end of phase 5 of issue 4), a success if it formed.
+    """
+    if stop_after not in ("grasp", "hold"):
+        raise ValueError(f"stop_after must be 'grasp' or 'hold', not {stop_after!r}")
     ep = _Episode(scene, pivot, settings, observer)
     s = settings
     hold_target = lambda t: ep.palm_target  # noqa: E731
@@ -417,7 +478,9 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
     ref0 = {c: float(ep.pinch.hold_ref[c]) for joints in wrap_joints(ep).values() for c in
             [j.column for j in joints] + [j.follower for j in joints if j.follower is not None]}
     touched = {c for c in ref0 if ep.reading.hand_q[c] > 0.05}
-    extra = -s.wrap_open if s.wrap_open > 0.0 else (s.lift_wrap_torque - s.wrap.squeeze) / s.wrap.kp
+    on_board_torque = s.lift_wrap_torque if s.tighten_wrap_torque is None else s.tighten_wrap_torque
+    extra = -s.wrap_open if s.wrap_open > 0.0 else (on_board_torque - s.wrap.squeeze) / s.wrap.kp
+    extra_lift = -s.wrap_open if s.wrap_open > 0.0 else (s.lift_wrap_torque - s.wrap.squeeze) / s.wrap.kp
     if s.wrap_open > 0.0:
         grasp_type = "fallback pinch"
 
@@ -425,11 +488,13 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
         a = min((ep.data.time - t_start) / s.tighten, 1.0)
         ep._cmd_palm["force"] = f_start + a * (s.lift_squeeze - f_start)
         ep.set_refs({c: ref0[c] + a * extra for c in touched})
-        wrap = f"fingers 3-5 opened {s.wrap_open:g} rad" if s.wrap_open > 0.0 else f"wrap {s.lift_wrap_torque:g} N m"
+        wrap = f"fingers 3-5 opened {s.wrap_open:g} rad" if s.wrap_open > 0.0 else f"wrap {on_board_torque:g} N m"
         return f"thumb {s.lift_squeeze:g} N, {wrap}" if a >= 1.0 else None
 
     if not ep.run_phase("tighten", hold_target, tightened, s.tighten + 0.5, on_board):
         return fail(ep.phases[-1].reason)
+    if stop_after == "grasp":
+        return GraspRun(True, "", grasp_type, ep.phases, ep.log, _metrics(ep, board_ref), attempt, ep)
 
     # lift
     palm_ref = ep.knife_in_palm()
@@ -445,7 +510,14 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
     lift = TurnAbout(start.position, start.position, start.rotation, np.zeros(3), np.array([0.0, 0.0, s.lift_height]),
                      s.lift_duration, float(ep.data.time))
 
+    t_lift = float(ep.data.time)
+
     def lifted() -> str | None:
+        if s.pushback_fade_lift:
+            ep.pushback_fade = max(1.0 - (ep.data.time - t_lift) / s.lift_duration, 0.0)
+        if extra_lift != extra:  # the wrap presses harder once the knife leaves the board
+            a = min((ep.data.time - t_lift) / s.lift_duration, 1.0)
+            ep.set_refs({c: ref0[c] + extra + a * (extra_lift - extra) for c in touched})
         if ep.data.time < lift.end_time + s.dwell - 1e-9:
             return None
         gap = ep.board_gap()
@@ -527,6 +599,10 @@ def _try_release(ep: _Episode, hold_target) -> dict:
     t0 = float(ep.data.time)
     palm_ref = ep.knife_in_palm()
     worst = [0.0, 0.0]
+    probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
+    board_ref = (r.knife_pos.copy(), r.knife_rot.copy())
+    board_ref_pts = board_ref[0] + probes @ board_ref[1].T
+    still = [0.0, 0.0]  # the knife's motion relative to the board (sensed)
 
     t_judge = t0 + s.release_duration + s.release_check - 1e-9
 
@@ -536,6 +612,9 @@ def _try_release(ep: _Episode, hold_target) -> dict:
         pos, rot = ep.knife_in_palm()
         worst[0] = max(worst[0], float(np.linalg.norm(pos - palm_ref[0])))
         worst[1] = max(worst[1], _rotation_deg(rot @ palm_ref[1].T))
+        k = ep.reading
+        still[0] = max(still[0], float(np.max(np.linalg.norm(k.knife_pos + probes @ k.knife_rot.T - board_ref_pts, axis=1))))
+        still[1] = max(still[1], _rotation_deg(k.knife_rot @ board_ref[1].T))
         if ep.data.time >= t_judge and ep.reading.tactile_normal_force.sum() > 0.0:
             return "thumb and index released, the knife stayed in the hand"
         return None
@@ -543,6 +622,10 @@ def _try_release(ep: _Episode, hold_target) -> dict:
     def kept() -> str:
         if ep.data.time >= t_judge and ep.reading.tactile_normal_force.sum() <= 0.0:
             return "the paper's release (III-C) failed: with thumb and index open no hand link touches the knife"
+        if s.release_still_m is not None and (still[0] > s.release_still_m or still[1] > s.release_still_deg):
+            return (f"the paper's release (III-C) failed: with thumb and index opening the knife moved "
+                    f"{1000 * still[0]:.1f} mm / {still[1]:.1f}° relative to the board (the knife must stay "
+                    f"within {1000 * s.release_still_m:g} mm / {s.release_still_deg:g}° until the grasp is formed)")
         if worst[0] > s.drop_m or worst[1] > s.drop_deg:
             return (f"the paper's release (III-C) failed: with thumb and index open the knife moved "
                     f"{1000 * worst[0]:.0f} mm / {worst[1]:.0f}° relative to the palm")
