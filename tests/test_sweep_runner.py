@@ -128,3 +128,17 @@ def test_backend_choices_are_checked() -> None:
         make_backend("dask")
     with pytest.raises(InputError, match="--address"):
         make_backend("local", address="auto")
+
+
+def test_the_failure_phase_is_the_one_that_ended_the_episode() -> None:
+    # Phase 2 tries the paper's release from a saved state and undoes it when it fails; the
+    # episode then goes on and may fail later (here in the lift), which is what the row must say.
+    from knifegrip.sweep.store import outcome_row
+    from knifegrip.sweep.worker import RunOutcome
+
+    phases = [{"name": n, "success": ok} for n, ok in
+              (("pivot", True), ("wrap", True), ("release", False), ("tighten", True), ("lift", False))]
+    report = {"success": False, "reason": "phase 2: the knife moved", "phases": phases, "metrics": {}}
+    run = _planned()[0]
+    row = outcome_row(run, RunOutcome(run.run_id, "failed", report, None, None, 1.0))
+    assert row["failure_phase"] == "lift"

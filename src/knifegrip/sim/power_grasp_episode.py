@@ -11,7 +11,8 @@
   knife slides or turns more than `drop_m` / `drop_deg` relative to the palm, or leaves the
   hand, the paper's route has failed; the episode then restores the state saved at the end of
   the cage (simulation and controllers) and continues on the fallback route (pinch and wrap
-  kept, no release), labelled as such. reorient/enclose (t5 → t6) run only if release held.
+  kept, no release), labelled as such. A release that holds is reported and undone the same
+  way: reorient and enclose (t5 → t6) are not implemented.
 * lift: the palm rises `lift_height`; present: it turns about the knife's centre of mass until
   the blade plane is vertical, edge down, spine horizontal; hold_present: `hold` s still.
 
@@ -466,10 +467,10 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
         snap = ep.snapshot()
         attempt = _try_release(ep, hold_target)
         if attempt["held"]:
+            # The paper's route has no next step here yet (reorient and enclose, III-C t5 → t6),
+            # so the held release is reported and undone like a failed one: the episode carries
+            # on with a grasp that holds the knife instead of ending on an unimplemented step.
             ep.phases[-1].reason += "; reorient and enclose (III-C, t5 → t6) are not implemented"
-            ep.phases[-1].success = False
-            return GraspRun(False, "the release held but reorient/enclose are not implemented", "none",
-                            ep.phases, ep.log, _metrics(ep, board_ref), attempt)
         ep.restore(snap)
         ep.phases[-1].reason += f"; restored the caged state at t = {ep.data.time:.3f} s, fallback: pinch and wrap kept"
 

@@ -23,7 +23,7 @@ FIXED_COLUMNS = {
     "run_index": "INTEGER",
     "status": "TEXT",          # ok | failed | error
     "success": "INTEGER",
-    "failure_phase": "TEXT",   # the first phase that failed; "invariants" when every phase ran
+    "failure_phase": "TEXT",   # the phase that ended the episode; "invariants" when every phase ran
     "reason": "TEXT",
     "error": "TEXT",
     "traceback": "TEXT",
@@ -54,10 +54,13 @@ def _cell(value: object) -> object:
 
 
 def _failure_phase(report: Mapping) -> str | None:
+    """The phase that ended a failed episode: the last one that failed. Phase 2 tries the paper's
+    release from a saved state and undoes it when it fails, so an earlier failed phase need not be
+    the one the episode stopped in."""
     if report.get("success"):
         return None
     failed = [p["name"] for p in report.get("phases", []) if not p.get("success")]
-    return failed[0] if failed else "invariants"
+    return failed[-1] if failed else "invariants"
 
 
 def outcome_row(run: PlannedRun, outcome: RunOutcome) -> dict[str, object]:
