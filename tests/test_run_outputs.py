@@ -138,7 +138,7 @@ def test_phases_grasp_stops_once_the_grasp_is_formed() -> None:
     assert names[-1] == "tighten" and not {"lift", "present", "hold_present"} & set(names)
     assert names.index("wrap") < names.index("cage") < names.index("tighten")
     metrics = report["metrics"]
-    assert report["success"] and set(PHASE2_METRICS) <= set(metrics)
+    assert report["success"] and report["failure_phase"] is None and set(PHASE2_METRICS) <= set(metrics)
     for key in ("lift_height_m", "hold_drift_m", "hold_drift_deg", "present_pose_error_deg", "disturbance_limits"):
         assert metrics[key] is None, key
     assert metrics["grasp_type"] == "fallback pinch-wrap"

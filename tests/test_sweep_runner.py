@@ -142,3 +142,15 @@ def test_the_failure_phase_is_the_one_that_ended_the_episode() -> None:
     run = _planned()[0]
     row = outcome_row(run, RunOutcome(run.run_id, "failed", report, None, None, 1.0))
     assert row["failure_phase"] == "lift"
+
+
+def test_the_episode_s_own_failure_phase_wins() -> None:
+    # A pivot that ran to its end but failed the judge: phase 2 still ran (and its undone
+    # release attempt failed), yet the episode failed on phase 1's invariants.
+    from knifegrip.sweep.store import outcome_row
+    from knifegrip.sweep.worker import RunOutcome
+
+    phases = [{"name": "pivot", "success": True}, {"name": "release", "success": False}, {"name": "hold", "success": True}]
+    report = {"success": False, "reason": "the point slid", "failure_phase": "invariants", "phases": phases, "metrics": {}}
+    run = _planned()[0]
+    assert outcome_row(run, RunOutcome(run.run_id, "failed", report, None, None, 1.0))["failure_phase"] == "invariants"

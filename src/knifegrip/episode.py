@@ -14,7 +14,8 @@ What a run writes into its directory::
     final_grasp.png   the final state from outputs.camera, unless outputs.html is false
     report.html       one self-contained page of all of the above, unless outputs.html is false
 
-Report keys: success, reason, phases [{name, success, t_start, t_end, reason}], metrics, knife,
+Report keys: success, reason, failure_phase (the phase that ended a failed episode, "invariants"
+when phase 1 ran but failed the judge), phases [{name, success, t_start, t_end, reason}], metrics, knife,
 params, scenario, timing {wall_s, sim_s, realtime_factor[, video_wall_s]}, versions, outputs,
 final_grasp (with outputs.html); phase 1 adds pinch and squeeze_window.
 """
@@ -110,6 +111,11 @@ def _timing(wall_s: float, sim_s: float) -> dict:
     return {"wall_s": wall_s, "sim_s": sim_s, "realtime_factor": sim_s / wall_s if wall_s > 0 else None}
 
 
+def _last_failed(records) -> str:
+    failed = [p.name for p in records if not p.success]
+    return failed[-1] if failed else "invariants"
+
+
 def _pivot_report(built: Scene, scenario: Scenario, params: dict,
                   observer: TickObserver | None) -> tuple[dict, EpisodeLog, dict]:
     from knifegrip.report.pivot_report import judge, pivot_metrics  # noqa: PLC0415
@@ -120,6 +126,9 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     metrics = pivot_metrics(result)
     success, reason = judge(result, metrics, scenario.limits.to_limits())
     records = list(result.phases)
+    # The phase that ended the episode: the judge's invariants when phase 1 ran to its end but
+    # failed them (phase 2 still runs on such a pivot, and its undone release attempt also fails).
+    failure_phase = None if success else (_last_failed(result.phases) if not result.success else "invariants")
     phase2 = None
     log = result.log
     meta_extra: dict = {}
@@ -137,6 +146,7 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
                   "release_attempt": grasp.release_attempt, **grasp.metrics}
         if success and not grasp.success:
             success, reason = False, f"phase 2: {grasp.reason}"
+            failure_phase = _last_failed(grasp.phases)
         if grasp.success and scenario.disturbance and scenario.phases == "all":
             from knifegrip.sim.disturbance import disturbance_limits  # noqa: PLC0415
 
@@ -149,6 +159,7 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     report = {
         "success": success,
         "reason": reason,
+        "failure_phase": failure_phase,
         "phases": phases,
         "metrics": metrics,
         "knife": knife_summary(knife),
@@ -190,6 +201,7 @@ def _settle_report(built: Scene, params: dict, observer: TickObserver | None) ->
     return {
         "success": ok,
         "reason": "knife settled under the held robot" if ok else "the knife did not settle",
+        "failure_phase": None if ok else "settle",
         "phases": [{"name": "settle", "success": ok, "t_start": 0.0, "t_end": settle.duration_s, "reason": ""}],
         "metrics": {
             "settle_knife_motion_m": settle.knife_motion_m,

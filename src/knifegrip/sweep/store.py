@@ -59,6 +59,8 @@ def _failure_phase(report: Mapping) -> str | None:
     the one the episode stopped in."""
     if report.get("success"):
         return None
+    if "failure_phase" in report:  # the episode knows (knifegrip run's reports do)
+        return report["failure_phase"]
     failed = [p["name"] for p in report.get("phases", []) if not p.get("success")]
     return failed[-1] if failed else "invariants"
 
