@@ -112,6 +112,7 @@ def _timing(wall_s: float, sim_s: float) -> dict:
 
 
 def _last_failed(records) -> str:
+    """The last failed phase; "invariants" when every phase ran (the judge failed them)."""
     failed = [p.name for p in records if not p.success]
     return failed[-1] if failed else "invariants"
 
@@ -128,7 +129,7 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     records = list(result.phases)
     # The phase that ended the episode: the judge's invariants when phase 1 ran to its end but
     # failed them (phase 2 still runs on such a pivot, and its undone release attempt also fails).
-    failure_phase = None if success else (_last_failed(result.phases) if not result.success else "invariants")
+    failure_phase = None if success else _last_failed(result.phases)
     phase2 = None
     log = result.log
     meta_extra: dict = {}

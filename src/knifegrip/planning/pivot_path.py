@@ -160,7 +160,7 @@ class PivotPath:
     @property
     def duration(self) -> float:
         """Time at which the knife reaches K2 (at rest), or the search's end if it has one [s]."""
-        return self.t01 + self.t12 + self.t23 if self._seg23 is not None else self.t01 + self.t12
+        return self.t01 + self.t12 + self.t23  # t23 = 0 without a search
 
     def searching(self, extra: float, duration: float) -> PivotPath:
         """This path continued past K2 by `extra` [rad] more about its K1 -> K2 axis, at rest to rest

@@ -201,10 +201,9 @@ def _fingertip_points(scene: Scene, wiring: Wiring, placement: Placement) -> tup
     return tips[0], tips[1]
 
 
-def _pinch_felt(reading: Reading, pinch: PinchController, squeeze: float) -> bool:
-    """Both fingertips feel at least `PINCH_FELT_FRACTION` of the squeeze (tactile)."""
-    least = PINCH_FELT_FRACTION * squeeze
-    return all(float(reading.tactile_normal_force[f.tactile_slot]) >= least for f in (pinch.thumb, pinch.index))
+def _pinch_forces(reading: Reading, pinch: PinchController) -> tuple[float, float]:
+    """The normal forces the thumb's and the index's tactile pads feel [N]."""
+    return tuple(float(reading.tactile_normal_force[f.tactile_slot]) for f in (pinch.thumb, pinch.index))
 
 
 def _rotvecs(matrices: list[np.ndarray]) -> np.ndarray:
@@ -392,9 +391,10 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             hand_tau = pinch_ctrl.joint_torques(reading, cmd, robot_updated=True)
             if name == "close" and t >= phase_start + timing.close - 1e-9:
                 begin("preload", t)
-            elif name == "preload" and t >= phase_start + timing.preload - 1e-9 and not _pinch_felt(reading, pinch_ctrl, squeeze):
+            elif name == "preload" and t >= phase_start + timing.preload - 1e-9 and (
+                    min(_pinch_forces(reading, pinch_ctrl)) < PINCH_FELT_FRACTION * squeeze):
                 if t >= phase_start + timing.preload + timing.preload_timeout - 1e-9:
-                    felt_th, felt_ff = (float(reading.tactile_normal_force[f.tactile_slot]) for f in (pinch_ctrl.thumb, pinch_ctrl.index))
+                    felt_th, felt_ff = _pinch_forces(reading, pinch_ctrl)
                     failure = (f"the pinch did not close: {timing.preload_timeout:g} s after the preload the thumb "
                                f"felt {felt_th:.2f} N and the index {felt_ff:.2f} N of the {squeeze:.2f} N squeeze")
                     break

@@ -601,8 +601,8 @@ def _try_release(ep: _Episode, hold_target) -> dict:
     palm_ref = ep.knife_in_palm()
     worst = [0.0, 0.0]
     probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
-    board_ref = (r.knife_pos.copy(), r.knife_rot.copy())
-    board_ref_pts = board_ref[0] + probes @ board_ref[1].T
+    board_rot = r.knife_rot.copy()
+    board_ref_pts = r.knife_pos + probes @ board_rot.T
     still = [0.0, 0.0]  # the knife's motion relative to the board (sensed)
 
     t_judge = t0 + s.release_duration + s.release_check - 1e-9
@@ -615,7 +615,7 @@ def _try_release(ep: _Episode, hold_target) -> dict:
         worst[1] = max(worst[1], _rotation_deg(rot @ palm_ref[1].T))
         k = ep.reading
         still[0] = max(still[0], float(np.max(np.linalg.norm(k.knife_pos + probes @ k.knife_rot.T - board_ref_pts, axis=1))))
-        still[1] = max(still[1], _rotation_deg(k.knife_rot @ board_ref[1].T))
+        still[1] = max(still[1], _rotation_deg(k.knife_rot @ board_rot.T))
         if ep.data.time >= t_judge and ep.reading.tactile_normal_force.sum() > 0.0:
             return "thumb and index released, the knife stayed in the hand"
         return None
