@@ -52,6 +52,7 @@ from knifegrip.mechanics.squeeze_window import (
     SqueezeWindow,
     predicted_creep,
     squeeze_window,
+    with_upper_bound,
 )
 from knifegrip.planning.pivot_path import plan_pivot
 from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
@@ -304,6 +305,8 @@ def one(job: tuple[Case, float | None]) -> dict:
     if squeeze is None and run.plan is not None and run.psi is not None:
         if run.path is not None:
             again = settle_window(run, case, DEFAULT_CREEP_GAIN)
+            strength = run.extra["strength"]  # the episode's window also has the hand's bound
+            again = with_upper_bound(again, strength.force, "strength", strength.reason())
             if (again.f_min, again.f_max) != (window.f_min, window.f_max):
                 raise RuntimeError(f"{case.label}: the recomputed window differs from the episode's")
         out["predicted"] = dataclasses.asdict(predicted_bounds(run, case))

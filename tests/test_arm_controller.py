@@ -16,6 +16,7 @@ import pytest
 
 from knifegrip.control.actuation import ActuatorMap
 from knifegrip.control.arm_controller import (
+    DEFAULT_KD,
     ArmController,
     ArmControllerConfig,
     LoadCompensation,
@@ -426,7 +427,7 @@ def test_set_damping_acts_on_the_velocity_error_only_and_rejects_bad_values(mode
     pos, rot = data.xpos[model.body("rh_palm").id].copy(), data.xmat[model.body("rh_palm").id].reshape(3, 3).copy()
     target = hold_pose(pos, rot)
     still_arm = a.joint_torques(reading, target)
-    b.set_damping([60.0] * 6)
+    b.set_damping([2 * DEFAULT_KD] * 6)
     assert not np.allclose(b.joint_torques(reading, target), still_arm)  # the arm moves: more damping
     with pytest.raises(ParameterError, match="kd"):
         a.set_damping([1.0] * 5)

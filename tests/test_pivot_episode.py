@@ -93,6 +93,27 @@ _SLOW_PINCH = ("paring", 1.6246789216499615, 0.0781070814915798, 0.0057949683731
 _LATE_TOUCH = ("bread", 1.9393837125899516, 0.019964949800157762, 0.023084605988880305, -15.43463366498029,
                (0.0026244533515461174, 0.008906089578697082))
 
+# Sweep runs 76 and 153 (cleaver, grippy boards): with the paper's arm damping (K_d = 20) the palm
+# swayed in roll with the knife at 5-11 Hz, and the point walked 31 and 12-14 mm across the board.
+_GRIPPY_CLEAVERS = [
+    ("cleaver", 1.8944123436409797, 0.08734802733413756, 0.011098445168330626, 11.672003185823577,
+     (0.00701385077992045, -0.0031358577045198545)),
+    ("cleaver", 1.3482256881375914, 0.0937429217870874, 0.005844479112835204, 14.626538474805827,
+     (0.018498924409721774, 0.0016930600593658973)),
+]
+
+
+@pytest.mark.parametrize("case", _GRIPPY_CLEAVERS, ids=["run76", "run153"])
+def test_a_cleaver_on_a_grippy_board_pivots_on_one_corner_without_walking(case):
+    run = run_pivot(_sweep_scene(*case), PivotSettings())
+    m = pivot_metrics(run)
+    ok, reason = judge(run, m, PivotLimits())  # the default-parameter limits: slip <= 5 mm
+    assert ok, reason
+    from knifegrip.geometry import pivot_point_candidates
+
+    _, spine_corner, _ = pivot_point_candidates(resolve_knife("cleaver"))
+    np.testing.assert_array_equal(run.extra["point_k"], spine_corner)  # not the front edge's midpoint
+
 
 def test_the_pivot_starts_only_once_both_fingertips_feel_the_pinch():
     run = run_pivot(_sweep_scene(*_SLOW_PINCH), PivotSettings())

@@ -11,7 +11,7 @@ from knifegrip.geometry import mass_properties, pivot_point_candidates, point_p0
 from knifegrip.geometry.pinch import pinch_at
 from knifegrip.geometry.profile import knife_profile
 from knifegrip.planning.pivot_path import plan_pivot
-from knifegrip.planning.pivot_point import PENETRATION_TOLERANCE, choose_pivot_point, lowest_clearance
+from knifegrip.planning.pivot_point import PENETRATION_TOLERANCE, choose_pivot_point, lean, lowest_clearance
 
 PLAN = dict(phi=math.radians(3.0), psi=math.radians(45.0), t01=1.0, t12=3.0)
 
@@ -49,11 +49,30 @@ def test_a_square_tip_offers_its_front_edge_midpoint_then_its_corners(name: str)
 
 
 @pytest.mark.parametrize("name", ["bread", "cleaver", "nakiri"])
-def test_a_front_edge_that_stays_flat_pivots_about_its_midpoint(name: str) -> None:
-    candidates, _, (point, path, phi) = _choose(name, corner_phi=math.radians(8.0))
+def test_a_front_edge_that_stays_flat_pivots_about_its_midpoint_without_a_corner_phi(name: str) -> None:
+    candidates, _, (point, path, phi) = _choose(name)
     np.testing.assert_array_equal(point, candidates[0])
     assert lowest_clearance(path, point, candidates[1:]) >= -PENETRATION_TOLERANCE
-    assert phi == PLAN["phi"]  # not on a corner: nothing to rock onto
+    assert phi == PLAN["phi"]
+
+
+@pytest.mark.parametrize("name", ["bread", "cleaver", "nakiri"])
+def test_a_flat_front_edge_is_tilted_onto_the_corner_gravity_leans_it_on_hardest(name: str) -> None:
+    corner_phi = math.radians(8.0)
+    candidates, args, (point, path, phi) = _choose(name, corner_phi=corner_phi)
+    index = next(i for i, c in enumerate(candidates) if np.array_equal(c, point))
+    assert index > 0 and phi == corner_phi
+    leans = [abs(lean(c, *args[3:6], args[1])) for c in candidates[1:]]
+    assert leans[index - 1] == max(leans)
+    others = np.delete(candidates, index, axis=0)
+    assert lowest_clearance(path, point, others) >= -PENETRATION_TOLERANCE
+
+
+def test_lean_is_gravitys_moment_arm_about_the_support_axis() -> None:
+    point, p1, p2 = np.zeros(3), np.array([1.0, 0.0, 0.1]), np.array([1.0, 0.0, -0.1])  # axis along x
+    assert lean(point, np.array([0.5, 0.2, 0.0]), p1, p2, np.eye(3)) == pytest.approx(-0.2, abs=1e-15)
+    assert lean(point, np.array([0.5, -0.2, 0.0]), p1, p2, np.eye(3)) == pytest.approx(0.2, abs=1e-15)
+    assert lean(point, np.array([0.7, 0.0, 0.3]), p1, p2, np.eye(3)) == 0.0  # above the axis: balanced
 
 
 @pytest.mark.parametrize("section_angle", [-0.3, 0.3])
@@ -69,7 +88,7 @@ def test_a_tilted_front_edge_pivots_about_the_corner_that_keeps_the_others_off_t
 
 def test_a_pivot_onto_a_corner_is_planned_with_the_corner_phi() -> None:
     _, args, (point, _, phi) = _choose("bread", 0.3, corner_phi=math.radians(8.0))
-    _, _, (flat, _, flat_phi) = _choose("bread", 0.0, corner_phi=math.radians(8.0))
+    _, _, (flat, _, flat_phi) = _choose("bread", 0.0)
     assert phi == pytest.approx(math.radians(8.0)) and flat_phi == PLAN["phi"]
     np.testing.assert_array_equal(flat, args[0][0])
     assert not np.array_equal(point, args[0][0])

@@ -25,6 +25,7 @@ from knifegrip.mechanics.squeeze_window import (
     predicted_creep,
     squeeze_lines,
     squeeze_window,
+    with_upper_bound,
 )
 from knifegrip.planning.pivot_path import PivotPath, plan_pivot
 from knifegrip.planning.timing import quintic_array
@@ -262,3 +263,27 @@ def test_bad_arguments_raise_naming_them(chef, kw, name):
     args.update(kw)
     with pytest.raises(ParameterError, match=name):
         squeeze_window(ContactForceParams(mass=mass, mu=1.0, eta=0.005), path, **args)
+
+
+# --------------------------------------------------------------------------- an extra upper bound
+
+
+def test_an_upper_bound_below_f_max_narrows_the_window_and_is_named(chef):
+    w = window(chef, 1.0, 0.005)
+    assert w.feasible
+    cap = 0.5 * (w.f_min + w.f_max)
+    narrowed = with_upper_bound(w, cap, "strength", "the index's motor is at 80 % of its range")
+    assert narrowed.f_max == cap and narrowed.f_min == w.f_min
+    assert narrowed.feasible and narrowed.upper_limit == "strength" and narrowed.reason == ""
+    assert choose_squeeze(narrowed) == pytest.approx(math.sqrt(w.f_min * cap), rel=1e-15)
+    assert with_upper_bound(w, 2 * w.f_max, "strength", "-") is w  # above f_max: nothing changes
+
+
+def test_an_upper_bound_below_f_min_closes_the_window_with_its_reason(chef):
+    w = window(chef, 1.0, 0.005)
+    closed = with_upper_bound(w, 0.5 * w.f_min, "strength", "the index's motor is at 80 % of its range")
+    assert not closed.feasible and not closed.contains(0.5 * (closed.f_min + w.f_max))
+    assert closed.reason.endswith("the index's motor is at 80 % of its range.")
+    assert f"F <= {0.5 * w.f_min:.3g} N" in closed.reason
+    with pytest.raises(SqueezeWindowError, match="motor"):
+        choose_squeeze(closed)

@@ -156,7 +156,7 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     phases = [{"name": p.name, "success": p.success, "t_start": p.t_start, "t_end": p.t_end, "reason": p.reason}
               for p in records]
     meta = {"knife": knife.name, "p0": result.p0.tolist(), "params": params, **meta_extra}
-    window = result.extra.get("window")
+    window, strength = result.extra.get("window"), result.extra.get("strength")
     report = {
         "success": success,
         "reason": reason,
@@ -169,7 +169,9 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
         "squeeze_window": None if window is None else {
             "f_min_N": window.f_min, "f_max_N": window.f_max, "feasible": window.feasible, "reason": window.reason,
             "lower_limit": window.lower_limit, "upper_limit": window.upper_limit,
-            "paper_model": {"f_min_N": window.paper_f_min, "f_max_N": window.paper_f_max, "feasible": window.paper_feasible}},
+            "paper_model": {"f_min_N": window.paper_f_min, "f_max_N": window.paper_f_max, "feasible": window.paper_feasible},
+            "hand_strength": None if strength is None else {
+                "f_max_N": strength.force, "finger": strength.finger, "motor": strength.motor}},
         "timing": _timing(result.wall_s, result.sim_s),
     }
     if phase2 is not None:

@@ -66,6 +66,12 @@ PAPER_KD = 20.0
 """K_a,d diagonal entry [1/s] (fn. 6)."""
 PAPER_KI = 20.0
 """K_a,i diagonal entry [1/s^3] (fn. 6)."""
+DEFAULT_KD = 60.0
+"""K_a,d diagonal entry used by default [1/s]: ζ ≈ 0.95 at K_p = 1000, where the paper's 20 is
+ζ = 0.32. In this simulation the palm then sways in roll with the knife at 5-11 Hz. On a square tip
+the sway rocked the point from corner to corner and walked it 12-31 mm across a grippy board (sweep
+runs 64, 76, 135, 153); at 60 the same runs slide 0.6-1.0 mm (docs/decisions.md). The paper's
+value stays a scenario setting (``arm.kd``)."""
 
 
 @dataclass(frozen=True)
@@ -164,7 +170,7 @@ class ArmControllerConfig:
     frame: str = "rh_palm"
     frame_kind: Literal["body", "site"] = "body"
     kp: tuple[float, ...] = (PAPER_KP,) * 6
-    kd: tuple[float, ...] = (PAPER_KD,) * 6
+    kd: tuple[float, ...] = (DEFAULT_KD,) * 6
     ki: tuple[float, ...] = (PAPER_KI,) * 6
     load: LoadCompensation = "sensor"
     pinv_damping: float = 1e-4
@@ -430,6 +436,7 @@ def hold_pose(position: Sequence[float] | np.ndarray, rotation: np.ndarray) -> P
 
 
 __all__ = [
+    "DEFAULT_KD",
     "PAPER_KD",
     "PAPER_KI",
     "PAPER_KP",

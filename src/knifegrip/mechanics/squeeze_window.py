@@ -575,6 +575,20 @@ def _reason(
     return sentence[0].upper() + sentence[1:]
 
 
+def with_upper_bound(window: SqueezeWindow, f_max: float, limit: str, sentence: str) -> SqueezeWindow:
+    """The window with one more upper bound F <= `f_max` [N], named `limit` and described by
+    `sentence` (a clause, e.g. "the index's motor reaches 80 % of its range at F = 8.4 N") in the
+    reason if it closes the window. A bound above f_max changes nothing."""
+    if not f_max < window.f_max:
+        return window
+    feasible = window.f_min < f_max
+    reason = window.reason
+    if window.feasible and not feasible:
+        lower = {"cone": window.f_min_cone, "creep": window.f_min_creep, "f0": window.f_min_f0}[window.lower_limit]
+        reason = f"The {window.lower_limit} bound F >= {lower:.3g} N is not below F <= {f_max:.3g} N: {sentence}."
+    return dataclasses.replace(window, f_max=float(f_max), upper_limit=limit, feasible=feasible, reason=reason)
+
+
 def choose_squeeze(window: SqueezeWindow) -> float:
     """A squeeze inside the window [N]: the geometric mean sqrt(f_min f_max).
 

@@ -151,7 +151,7 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
             failures.append(f"{where}: the posture does not reach the contacts "
                             f"({1000 * grasp.position_error_m.max():.2f} mm, {np.degrees(grasp.normal_error_rad.max()):.2f}°)")
             continue
-        qpos = _qpos(scene, home_qpos, grasp)
+        qpos = placement_qpos(scene, home_qpos, grasp)
         geometry = checker.check(qpos, knife_pos, knife_rot, targets[0][0], targets[1][0], handle_end(spec))
         problem = _problem(geometry)
         if problem:
@@ -210,7 +210,8 @@ def _problem(g: PivotGeometry) -> str:
     return ""
 
 
-def _qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) -> np.ndarray:
+def placement_qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) -> np.ndarray:
+    """The scene's qpos `home_qpos` with the robot in the posture `placement` (J1 = J2 coupled)."""
     model = scene.model
     qpos = home_qpos.copy()
     for name, value in zip(PLACEMENT_JOINTS, placement.q):
@@ -219,4 +220,4 @@ def _qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) -> np.ndarr
     return qpos
 
 
-__all__ = ["GraspPlan", "GraspPlanError", "plan_grasp", "palm_rotation_for", "level_pinch"]
+__all__ = ["GraspPlan", "GraspPlanError", "plan_grasp", "palm_rotation_for", "level_pinch", "placement_qpos"]

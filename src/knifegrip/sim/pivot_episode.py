@@ -36,12 +36,13 @@ from knifegrip.geometry import handle_end, mass_properties, pivot_point_candidat
 from knifegrip.geometry import KnifeSpec, Pinch
 from knifegrip.geometry.vec3 import cross3
 from knifegrip.mechanics.contact_forces import ContactForceParams, solve_contact_forces
-from knifegrip.mechanics.squeeze_window import choose_squeeze, squeeze_window
+from knifegrip.mechanics.squeeze_window import choose_squeeze, squeeze_window, with_upper_bound
 from knifegrip.planning.pivot_point import choose_pivot_point
 from knifegrip.planning.pivot_path import PivotPath, plan_pivot
 from knifegrip.planning.timing import quintic_profile
 from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, plan_grasp
+from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, plan_grasp
+from knifegrip.sim.pinch_strength import pinch_strength
 from knifegrip.sim.placement import Placement, cap_point
 from knifegrip.sim.scene import Scene
 from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
@@ -265,6 +266,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     squeeze, window = np.nan, (np.nan, np.nan)
     window_model = None
     stop_at: float | None = None
+    strength = None  # the largest squeeze the pinch's motors allow (planned at settle)
     tactile_names = [model.geom(int(g)).name for g in sensors.layout.tactile_geoms]
     other_slots = np.array([k for k, n in enumerate(tactile_names) if n not in ("rh_C_thdistal", "rh_C_ffdistal")])
     failure = ""
@@ -340,6 +342,12 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 x_w = path.world_frame.rotation[:, 0].copy()
                 sw = squeeze_window(params, path, inertia=mp.inertia, edge_margin=_edge_margin(spec, plan.pinch),
                                     normals=(n1_k, n2_k))
+                # ... and the hand: a squeeze its motors cannot press is no squeeze at all.
+                thumb, index = _fingertip_points(scene, wiring, plan.grasp)
+                strength = pinch_strength(model, placement_qpos(scene, data.qpos, plan.grasp),
+                                          (("thumb", thumb, k_rot @ n1_k), ("index", index, k_rot @ n2_k)),
+                                          sensors.layout.hand_dof, wiring.actuators)
+                sw = with_upper_bound(sw, strength.force, "strength", strength.reason())
                 window_model = sw
                 window = (sw.f_min, sw.f_max)
                 if settings.squeeze is not None:
@@ -541,7 +549,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
         wall_s=_time.perf_counter() - wall0, sim_s=float(data.time), warnings=warnings,
         extra={"window": window_model, "psi_geometry": float(plan.geometry.psi) if plan else np.nan,
                "stopped_at_touch_s": stop_at, "point_k": point_k,
-               "phi": pivot_phi,
+               "phi": pivot_phi, "strength": strength,
                # the live end state, for an episode that continues (phase 2): read, never rerun
                "state": {"data": data, "wiring": wiring, "pinch": pinch_ctrl, "arm": arm_ctrl,
                          "command": cmd, "palm_target": target, "truth": truth}},

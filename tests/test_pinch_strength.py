@@ -1,0 +1,59 @@
+"""The squeeze the pinch's motors allow: exact at the binding motor, and respected by the episode."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from knifegrip.geometry import resolve_knife
+from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
+from knifegrip.sim.grasp_plan import placement_qpos
+from knifegrip.sim.pinch_strength import STRENGTH_MARGIN, pinch_strength
+from knifegrip.sim.pivot_episode import PivotSettings, _fingertip_points, run_pivot
+from knifegrip.sim.scene import SceneConfig, compile_scene
+from knifegrip.sim.wiring import wire
+
+
+@pytest.fixture(scope="module")
+def cleaver():
+    scene = compile_scene(SceneConfig(knife=resolve_knife("cleaver")))
+    return scene, run_pivot(scene, PivotSettings())
+
+
+def test_at_the_strength_the_binding_motor_is_at_its_margin_and_no_other_beyond(cleaver):
+    scene, run = cleaver
+    model, wiring, plan = scene.model, wire(scene), run.plan
+    qpos = placement_qpos(scene, model.qpos0.copy(), plan.grasp)
+    thumb, index = _fingertip_points(scene, wiring, plan.grasp)
+    rot = run.log.R[0]
+    tips = (("thumb", thumb, rot @ plan.pinch.n1), ("index", index, rot @ plan.pinch.n2))
+    strength = pinch_strength(model, qpos, tips, wiring.sensors.layout.hand_dof, wiring.actuators)
+    # the same posture's torques, from MuJoCo: J^T n F plus gravity, mapped onto the motors
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_forward(model, data)
+    lay, act = wiring.sensors.layout, wiring.actuators
+    worst = 0.0
+    for _, tip, normal in tips:
+        dofs = lay.hand_dof[tip.hand_columns]
+        point = data.xpos[tip.body_id] + data.xmat[tip.body_id].reshape(3, 3) @ tip.local_point
+        jacp = np.zeros((3, model.nv))
+        mujoco.mj_jac(model, data, jacp, None, point, tip.body_id)
+        hand = np.zeros(act.n_hand)
+        hand[tip.hand_columns] = jacp[:, dofs].T @ normal * strength.force + data.qfrc_bias[dofs]
+        ctrl = act.motor_torques(np.zeros(act.n_arm), hand) * act.scale
+        share = np.maximum(ctrl / act.high, ctrl / act.low)  # share of the range on its side
+        worst = max(worst, float(share.max()))
+    assert worst == pytest.approx(STRENGTH_MARGIN, rel=1e-9)
+    assert strength.finger == "index" and strength.motor == "rh_FFJ2"
+
+
+def test_the_cleaver_squeezes_no_harder_than_its_index_can_press(cleaver):
+    _, run = cleaver
+    m = pivot_metrics(run)
+    ok, reason = judge(run, m, PivotLimits())
+    assert ok, reason
+    assert run.squeeze <= run.extra["strength"].force
+    assert m["squeeze_window_N"][1] == run.extra["strength"].force  # the bound that set the window
+    assert m["torque_saturation_fraction"] < 0.01  # was 0.49 at the window's 11 N
