@@ -115,6 +115,26 @@ def test_a_cleaver_on_a_grippy_board_pivots_on_one_corner_without_walking(case):
     np.testing.assert_array_equal(run.extra["point_k"], spine_corner)  # not the front edge's midpoint
 
 
+# Sweep run 138 (cleaver): frozen at the first touch, the handle rested on the ring finger with no
+# preload and the contact flickered off through the judge's last 0.1 s.
+_RESTING_HANDLE = ("cleaver", 1.1105334923113674, 0.014817868771045174, 0.005494138295623702, 5.5675732826350774,
+                   (-0.01073473244140298, 0.01824262239632778))
+
+
+def test_the_pivot_seats_the_handle_past_the_first_touch():
+    from dataclasses import replace
+
+    settings = PivotSettings()
+    assert settings.seat_deg > 0.0
+    seated = run_pivot(_sweep_scene(*_RESTING_HANDLE), settings)
+    m = pivot_metrics(seated)
+    ok, reason = judge(seated, m, PivotLimits(tip_slip_m=0.010))
+    assert ok, reason
+    assert m["handle_palm_contact"] and m["pivot_angle_error_deg"] <= 3.0
+    unseated = run_pivot(_sweep_scene(*_RESTING_HANDLE), replace(settings, seat_deg=0.0))
+    assert not pivot_metrics(unseated)["handle_palm_contact"]  # what the seat is for
+
+
 def test_the_pivot_starts_only_once_both_fingertips_feel_the_pinch():
     run = run_pivot(_sweep_scene(*_SLOW_PINCH), PivotSettings())
     assert run.success, run.reason
@@ -145,3 +165,19 @@ def test_a_touch_not_felt_at_the_planned_end_is_searched_for_slowly():
     assert run.extra["stopped_at_touch_s"] > planned_end  # and found the touch
     assert m["handle_palm_contact"]
     assert m["pivot_angle_error_deg"] <= 3.0 and m["f0_min_N"] >= 0.0
+
+
+def test_a_knife_no_pinch_fits_is_refused_before_anything_moves():
+    # A slim knife whose blade is no taller than its handle (21 mm): at every candidate pinch the
+    # hand would pass within 2 mm of the knife. The strategy has no solution: a refusal, which the
+    # sweep summary counts apart from the controller's failures.
+    from knifegrip.geometry import BladeSpec, HandleSpec, KnifeSpec
+    from knifegrip.sweep.results import INFEASIBLE_PREFIX
+
+    slim = KnifeSpec(name="slim", blade=BladeSpec(length=0.127, height=0.021, thickness=0.0017, tip="pointed"),
+                     handle=HandleSpec(length=0.111, height=0.021, thickness=0.019, shape="oval", density=1400.0))
+    run = run_pivot(compile_scene(SceneConfig(knife=slim)), PivotSettings())
+    assert not run.success
+    assert run.reason.startswith(INFEASIBLE_PREFIX + ": no pinch passes the kinematic checks")
+    assert [p.name for p in run.phases] == ["settle"]
+    assert run.knife_motion_before_pivot_m == 0.0

@@ -371,3 +371,19 @@ def test_the_search_past_k2_turns_on_about_x_w_from_k2_at_rest_to_rest() -> None
         search.searching(extra, t23)
     with pytest.raises(ParameterError):
         path.searching(0.0, t23)
+
+
+@pytest.mark.parametrize("t", [1.2, 1.7, 2.3])
+def test_time_after_turn_is_where_the_knife_has_turned_that_much_more(t: float) -> None:
+    path = make_path()
+    angle = math.radians(0.15)
+    later = path.time_after_turn(t, angle)
+    assert t < later < path.duration
+    turn = Rotation.from_matrix(path.sample(later).R @ path.sample(t).R.T).magnitude()
+    assert turn == pytest.approx(angle, abs=1e-12)
+    assert path.time_after_turn(t, 0.0) == t
+
+
+def test_time_after_turn_stops_at_the_paths_end() -> None:
+    path = make_path()
+    assert path.time_after_turn(path.duration - 0.01, math.radians(5.0)) == path.duration

@@ -157,6 +157,8 @@ class PivotScenario(_Section):
     """Integral gain of that steering per newton of squeeze [1/(N s)]."""
     steer_ki_min: Annotated[float, Field(ge=0, le=50)] = _PIVOT.steer_ki_min
     """Least integral gain of that steering [1/s]."""
+    seat_deg: Annotated[float, Field(ge=0, le=5)] = _PIVOT.seat_deg
+    """How much further the pivot turns after the hand first feels the handle, before it freezes [deg]."""
 
 
 class LimitsScenario(_Section):
@@ -251,7 +253,7 @@ class Scenario(_Section):
                              psi_overshoot_deg=self.pivot.psi_overshoot_deg,
                              behind_heel_fraction=self.pivot.behind_heel_fraction, kappa=self.pivot.kappa,
                              steer_kp=self.pivot.steer_kp, steer_ki_per_newton=self.pivot.steer_ki_per_newton,
-                             steer_ki_min=self.pivot.steer_ki_min,
+                             steer_ki_min=self.pivot.steer_ki_min, seat_deg=self.pivot.seat_deg,
                              timing=self.timing.to_timing(), finger_gains=self.fingers.to_gains(),
                              arm=self.arm.to_config())
 

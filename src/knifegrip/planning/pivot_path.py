@@ -182,6 +182,29 @@ class PivotPath:
             array.setflags(write=False)
         return dataclasses.replace(self, t23=float(duration), _seg23=seg23)
 
+    def time_after_turn(self, t: float, angle: float) -> float:
+        """The path time [s] at which the knife has turned `angle` [rad] past its pose at time `t`
+        (the angle of the relative rotation), or the path's end if it turns less by then. Bisection
+        to the last bit of t: the relative angle grows monotonically along each segment's fixed axis.
+        """
+        if angle <= 0.0:
+            return float(t)
+        R_t_T = self.sample(t).R.T
+
+        def turned(u: float) -> float:
+            cos = (float(np.trace(self.sample(u).R @ R_t_T)) - 1.0) / 2.0
+            return math.acos(min(max(cos, -1.0), 1.0))
+
+        lo, hi = float(t), self.duration
+        if turned(hi) <= angle:
+            return hi
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if mid in (lo, hi):
+                break
+            lo, hi = (mid, hi) if turned(mid) < angle else (lo, mid)
+        return hi
+
     def retimed(self, scale: float) -> PivotPath:
         """The same path with both durations multiplied by ``scale`` (omega / scale, omega_dot / scale^2).
 

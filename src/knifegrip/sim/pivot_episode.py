@@ -125,6 +125,15 @@ class PivotSettings:
     drops the knife at a gain a heavy one needs (cleaver, 8.4 N: 8/s)."""
     steer_ki_min: float = 1.5
     """Least integral gain of the steering [1/s]."""
+    seat_deg: float = 0.15
+    """How much further the pivot turns after the hand first feels the handle, before it freezes
+    [deg]. Frozen at the first touch (0.05 N), the handle can rest on the link with no preload
+    and come off it as the knife settles in the pinch. Sweep run 138 (cleaver) and 2 of 24
+    random knives ended that way. At 0.15° all three pass; the built-ins' slip changes by at most
+    0.6 mm, and the sweeps went 52 → 53 of 54 (phase 1) and 16 → 17 of 18 (every phase). At 0.3°
+    the bread and the cleaver lost the knife in phase 2's present. Session 5 tried 0.3° and 0.6°
+    with the arm's old K_d = 20 and dropped them, because the slip grew past 5 mm
+    (docs/decisions.md)."""
 
 
 @dataclass
@@ -325,7 +334,9 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                     plan = plan_grasp(scene, k_pos, k_rot, data.qpos.copy(), reading.arm_q.copy(),
                                       behind_heel_fraction=settings.behind_heel_fraction)
                 except GraspPlanError as exc:
-                    failure = str(exc)
+                    # No pinch realises the strategy on this knife and hand: like an empty squeeze
+                    # window, a verdict on the strategy, made before anything moves.
+                    failure = f"refused before lifting: {exc}"
                     phases[-1].success, phases[-1].reason = False, failure
                     break
                 # Drive the pivot a little past the first touch so the handle seats on the hand.
@@ -433,11 +444,11 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             # Stop at the first touch of the hand (tactile), as the findings advise: pressing
             # on past it takes the load off the board.
             if stop_at is None and tau_path > path.t1 and float(reading.tactile_normal_force[other_slots].max()) > TOUCH_FORCE:
-                stop_at = tau_path
+                stop_at = path.time_after_turn(tau_path, np.radians(settings.seat_deg))
             if stop_at is None and path.t23 == 0.0 and tau_path >= path.duration - 1e-9 and name == "pivot":
                 # The planned end reached and no touch felt: go on slowly until the hand feels it.
                 path = path.searching(np.radians(SEARCH_EXTRA_DEG), SEARCH_DURATION)
-            frozen = stop_at is not None
+            frozen = stop_at is not None and tau_path >= stop_at
             if frozen:
                 tau_path = stop_at
             if held_ref is None:  # while the pivot is frozen, the references are those of stop_at
