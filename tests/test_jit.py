@@ -1,4 +1,6 @@
-"""The compiled kernels (knifegrip.jit) give the numbers of the Python they replace, bit for bit."""
+"""The compiled kernels (knifegrip.jit) give the numbers of the Python source they are compiled
+from, bit for bit: on random inputs, on the arguments of an episode's ticks, and over a whole
+episode run interpreted against the pin (which is the compiled episode)."""
 
 import importlib.util
 import json
@@ -8,21 +10,47 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from knifegrip import jit
+from knifegrip import _kernels, jit
+from knifegrip.geometry import fixed_order as fo
 from knifegrip.mechanics import contact_forces as cf
-
-pytestmark = pytest.mark.skipif(not jit.available(), reason="numba is not installed")
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _pin_report():
+    spec = importlib.util.spec_from_file_location("pin_report", ROOT / "benchmarks" / "pin_report.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 @pytest.fixture
-def compiled():
+def kernels_on():
     """The kernels on for the test, the process's previous choice restored after it."""
     before = jit.enabled()
     jit.enable(True)
     yield
     jit.enable(before)
+
+
+def _copy(args):
+    return [np.array(a, copy=True, order="K") if isinstance(a, np.ndarray) else a for a in args]
+
+
+def _same_result(fn, args) -> bool:
+    """fn and its compiled kernel, each on its own copy of `args`: the same return value and
+    the same bytes in every array argument afterwards (the outputs are written in place)."""
+    a, b = _copy(args), _copy(args)
+    got, expected = _kernels.compile_tree(fn)(*a), fn(*b)
+    if not (got == expected or (isinstance(got, float) and math.isnan(got) and math.isnan(expected))):
+        return False
+    return all(x.tobytes() == y.tobytes() for x, y in zip(a, b) if isinstance(x, np.ndarray))
+
+
+def _randomised(args, rng):
+    """`args` with every float array's entries drawn at random (integer arrays, the indices, kept)."""
+    return [rng.standard_normal(a.shape) * 10.0 ** rng.integers(-3, 3) if isinstance(a, np.ndarray)
+            and a.dtype == np.float64 else a for a in args]
 
 
 def test_pow_is_libm_pow_not_a_product():
@@ -31,22 +59,55 @@ def test_pow_is_libm_pow_not_a_product():
     x = (rng.standard_normal(200_000) * 10.0 ** rng.integers(-5, 5, 200_000)).tolist()
     hard = [v for v in x if v ** 2 != v * v]
     assert len(hard) > 50
-    p = jit.kernel("pow")
-    assert all(p(v, 2.0) == v ** 2 == math.pow(v, 2.0) for v in hard)
+    assert all(_kernels.libm_pow(v, 2.0) == v ** 2 == math.pow(v, 2.0) for v in hard)
 
 
-def test_the_transposed_frame_product_is_numpys():
-    rng = np.random.default_rng(3)
-    tp, out = jit.kernel("transposed_product"), np.zeros(3)
-    for _ in range(20_000):
-        frame, f = rng.standard_normal(9), rng.standard_normal(3) * 10.0 ** rng.integers(-3, 3)
-        tp(frame, f, out)
-        assert out.tobytes() == (frame.reshape(3, 3).T @ f).tobytes()
+def test_fixed_order_products_compiled_are_interpreted_bit_for_bit():
+    rng = np.random.default_rng(1)
+    cols = np.array([0, 2, 3, 5, 6, 7])
+    for _ in range(300):
+        a, x, x6 = rng.standard_normal((6, 9)), rng.standard_normal(9), rng.standard_normal(6)
+        m = rng.standard_normal((6, 6))
+        assert _same_result(fo.dot, [x, x])
+        assert _same_result(fo.matvec, [a, x, np.zeros(6)])
+        assert _same_result(fo.matvec_t_cols, [a, cols, x6, np.zeros(6)])
+        assert _same_result(fo.gram_cols, [a, cols, 1e-8, np.zeros((6, 6))])
+        assert _same_result(fo.cholesky_solve, [m @ m.T + 1e-3 * np.eye(6), x6, np.zeros(6)])
+        assert _same_result(fo.cholesky_solve, [-np.eye(6), x6, np.zeros(6)])  # not positive definite
+        assert _same_result(fo.mat3_vec, [x, x6[:3], np.zeros(3)])
+        q = rng.standard_normal(4)
+        assert _same_result(fo.quat_to_mat, [q / np.linalg.norm(q), np.zeros(9)])
+        assert _same_result(fo.cross, [x[:3], x6[:3], np.zeros(3)])
+
+
+def test_the_fixed_order_products_are_the_products():
+    """To the last bits they may differ from numpy's; to rounding they are the same products."""
+    rng = np.random.default_rng(2)
+    a, x, cols = rng.standard_normal((6, 9)), rng.standard_normal(9), np.array([1, 2, 4, 5, 7, 8])
+    out = np.zeros(6)
+    fo.matvec(a, x, out)
+    assert np.allclose(out, a @ x, rtol=1e-14, atol=1e-14)
+    fo.matvec_t_cols(a, cols, out, x[:6])
+    assert np.allclose(x[:6], a[:, cols].T @ out, rtol=1e-14, atol=1e-13)
+    g = np.zeros((6, 6))
+    fo.gram_cols(a, cols, 0.5, g)
+    assert np.allclose(g, a[:, cols] @ a[:, cols].T + 0.5 * np.eye(6), rtol=1e-14, atol=1e-13)
+    spd, b = g.copy(), rng.standard_normal(6)
+    assert fo.cholesky_solve(spd, b, out) and np.allclose(out, np.linalg.solve(g, b), rtol=1e-10, atol=1e-12)
+    q = rng.standard_normal(4)
+    q /= np.linalg.norm(q)
+    rot = np.zeros(9)
+    fo.quat_to_mat(q, rot)
+    import mujoco  # noqa: PLC0415
+
+    expected = np.zeros(9)
+    mujoco.mju_quat2Mat(expected, q)
+    assert np.allclose(rot, expected, rtol=0, atol=1e-15)
 
 
 def test_the_compiled_force_solve_is_the_python_solve():
     rng = np.random.default_rng(5)
-    solve = jit.kernel("solve")
+    solve = _kernels.compile_tree(cf._solve)
     for trial in range(20_000):
         v = rng.standard_normal(21) * 0.1
         n1 = rng.standard_normal(3)
@@ -62,55 +123,139 @@ def test_the_compiled_force_solve_is_the_python_solve():
         assert got.tobytes() == np.array(expected).tobytes()
 
 
-def test_a_compiled_episode_is_the_pinned_episode_and_every_contact_reading_is_the_same(compiled):
-    """The default chef episode with the kernels on: the sensor's and the judge's contact loops
-    agree with the Python loops on every tick, and the episode matches the pin bit for bit."""
+class _Recorder:
+    """Stands in for `jit.compiled` in an episode: runs the kernel, and on every `every`-th call of
+    each kernel keeps a copy of the arguments it was given."""
+
+    def __init__(self, real, every: int) -> None:
+        self._real, self._every = real, every
+        self.calls: dict = {}
+        self._wrapped: dict = {}
+
+    def __call__(self, fn):
+        if fn not in self._wrapped:
+            kernel, count = self._real(fn), [0]
+            self.calls[fn] = []
+
+            def recording(*args):
+                if count[0] % self._every == 0:
+                    self.calls[fn].append(_copy(args))
+                count[0] += 1
+                return kernel(*args)
+
+            self._wrapped[fn] = recording
+        return self._wrapped[fn]
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    """The arguments of every kernel on every 40th of its calls in the default chef episode."""
     from knifegrip.geometry import resolve_knife  # noqa: PLC0415
-    from knifegrip.report.pivot_report import pivot_metrics  # noqa: PLC0415
     from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: PLC0415
+    from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: PLC0415
+
+    before, real = jit.enabled(), jit.compiled
+    jit.enable(True)
+    recorder = _Recorder(real, 40)
+    jit.compiled = recorder
+    try:
+        run = run_pivot(compile_scene(SceneConfig(knife=resolve_knife("chef"))), PivotSettings())
+    finally:
+        jit.compiled = real
+        jit.enable(before)
+    assert run.success
+    return recorder.calls
+
+
+def _names(calls) -> set[str]:
+    return {fn.__name__ for fn in calls}
+
+
+def test_every_kernel_of_the_loop_ran(recorded):
+    assert {"_read", "_arm_law", "_tip_points", "_pinch_law", "_motor_ctrl", "_group_sums", "_solve"} <= _names(recorded)
+
+
+@pytest.mark.parametrize("name", ["_read", "_arm_law", "_tip_points", "_pinch_law", "_motor_ctrl", "_group_sums",
+                                  "_solve"])
+def test_each_kernel_is_its_source_on_an_episodes_ticks_and_on_random_inputs(recorded, name):
+    rng = np.random.default_rng(11)
+    (fn, calls), = [(f, c) for f, c in recorded.items() if f.__name__ == name]
+    assert calls
+    for args in calls:
+        if name == "_solve":  # the Python solve writes into a list
+            out = [0.0] * cf._N_OUT
+            assert fn(args[0].tolist(), out) == _kernels.compile_tree(fn)(args[0], args[1])
+            continue
+        assert _same_result(fn, args), name
+        assert _same_result(fn, _randomised(args, rng)), name
+
+
+def test_an_interpreted_episode_is_the_compiled_one_bit_for_bit():
+    """KNIFEGRIP_JIT=0 (the same functions, interpreted) runs the pinned episode to the last bit."""
+    pin_report = _pin_report()
+    before = jit.enabled()
+    jit.enable(False)
+    try:
+        now = pin_report.fingerprint()
+    finally:
+        jit.enable(before)
+    assert not pin_report.differences(json.loads(pin_report.PIN.read_text()), now)
+
+
+def test_the_kernels_are_on_by_default_and_off_when_asked(monkeypatch):
+    before = jit.enabled()
+    try:
+        monkeypatch.setenv("KNIFEGRIP_JIT", "0")
+        jit._state["enabled"] = None
+        assert not jit.enabled() and jit.compiled(fo.dot) is fo.dot
+        assert jit.use_in_worker() is False
+        monkeypatch.delenv("KNIFEGRIP_JIT")
+        jit._state["enabled"] = None
+        assert jit.enabled() and jit.compiled(fo.dot) is not fo.dot
+        assert jit.use_in_worker() is True
+    finally:
+        jit.enable(before)
+
+
+def test_the_disk_cache_key_follows_the_helpers_sources():
+    """numba checks only a kernel's own file; the key also hashes every helper's source."""
+    from knifegrip.control import arm_controller  # noqa: PLC0415
+
+    stamp = _kernels.compile_tree(arm_controller._arm_law).__knifegrip_stamp__
+    helper = _kernels.compile_tree(fo.gram_cols).__knifegrip_stamp__
+    assert stamp != helper and len(stamp) == 64
+
+
+@pytest.mark.parametrize("cone", ["elliptic", "pyramidal"])
+def test_the_contact_loops_read_mj_contact_force_on_either_cone(cone):
+    """Sensing and the judge take a contact's force as mj_contactForce gives it (on elliptic cones
+    the efc forces directly, on others through mj_contactForce), to rounding of the product."""
+    import mujoco  # noqa: PLC0415
+
+    from knifegrip.geometry import resolve_knife  # noqa: PLC0415
     from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: PLC0415
     from knifegrip.sim.truth import ContactTruth  # noqa: PLC0415
     from knifegrip.sim.wiring import wire  # noqa: PLC0415
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
-    truth_c, sensors_c = ContactTruth(scene.model, scene.knife_body_id), wire(scene).sensors
-    jit.enable(False)
-    truth_p, sensors_p = ContactTruth(scene.model, scene.knife_body_id), wire(scene).sensors
-    jit.enable(True)
-    assert truth_c._kernel is not None and sensors_c._kernel is not None
-    assert truth_p._kernel is None and sensors_p._kernel is None
-    differ = []
-
-    def both(data, phase, log, tick):
-        a, b = truth_p.forces(data), truth_c.forces(data)
-        same = a.tobytes() == b.tobytes() and truth_p.hand_geoms == truth_c.hand_geoms
-        same &= all(x.tobytes() == y.tobytes() for x, y in zip(sensors_p._tactile(data), sensors_c._tactile(data)))
-        if not same:
-            differ.append(tick)
-
-    run = run_pivot(scene, PivotSettings(), observer=both)
-    assert not differ
-    spec = importlib.util.spec_from_file_location("pin_report", ROOT / "benchmarks" / "pin_report.py")
-    pin_report = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(pin_report)
-    pinned = json.loads(pin_report.PIN.read_text())
-    now = pin_report.fingerprint()  # a second episode, no observer
-    assert not pin_report.differences(pinned, now)
-    assert json.loads(json.dumps(pivot_metrics(run), default=pin_report._plain)) == pinned["metrics"]
-
-
-def test_workers_use_the_kernels_unless_told_not_to(monkeypatch):
-    before = jit.enabled()
-    try:
-        monkeypatch.setenv("KNIFEGRIP_JIT", "0")
-        assert jit.use_in_worker() is False and not jit.enabled()
-        monkeypatch.delenv("KNIFEGRIP_JIT")
-        assert jit.use_in_worker() is True and jit.enabled()
-    finally:
-        jit.enable(before)
-
-
-def test_a_product_that_is_not_numpys_is_caught():
-    """Where the BLAS build computes frame.T @ f in another order, the contact loops stay Python."""
-    assert jit._products_match(jit.kernel("transposed_product"))
-    assert not jit._products_match(lambda frame, f, out: out.__setitem__(slice(None), frame.reshape(3, 3).T @ f * 1.0000001))
+    model = scene.model
+    model.opt.cone = getattr(mujoco.mjtCone, f"mjCONE_{cone.upper()}")
+    data = scene.make_data()
+    for _ in range(100):
+        mujoco.mj_step(model, data)
+    truth = ContactTruth(model, scene.knife_body_id)
+    got = truth.forces(data)
+    expected, w = np.zeros((4, 3)), np.zeros(6)
+    for i in range(data.ncon):
+        g1, g2 = data.contact.geom[i]
+        knife = model.geom_bodyid == scene.knife_body_id
+        if knife[g2] and g1 == model.geom("board_surface").id:
+            mujoco.mj_contactForce(model, data, i, w)
+            expected[0] += data.contact.frame[i].reshape(3, 3).T @ w[:3]
+        elif knife[g1] and g2 == model.geom("board_surface").id:
+            mujoco.mj_contactForce(model, data, i, w)
+            expected[0] -= data.contact.frame[i].reshape(3, 3).T @ w[:3]
+    assert expected[0, 2] > 0.1
+    assert np.allclose(got, expected, rtol=1e-12, atol=1e-12)
+    reading = wire(scene).sensors.read(data)
+    assert np.array_equal(reading.tactile_force, np.zeros_like(reading.tactile_force))  # the hand is away

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from knifegrip import jit
 from knifegrip.errors import ParameterError
 
 
@@ -128,14 +129,7 @@ class ActuatorMap:
         Raises:
             ParameterError: `arm_tau` or `hand_tau` has the wrong shape.
         """
-        if not (isinstance(arm_tau, np.ndarray) and arm_tau.dtype == np.float64):
-            arm_tau = np.asarray(arm_tau, dtype=float)
-        if not (isinstance(hand_tau, np.ndarray) and hand_tau.dtype == np.float64):
-            hand_tau = np.asarray(hand_tau, dtype=float)
-        if arm_tau.shape != (self.n_arm,):
-            raise ParameterError(f"arm_tau must have shape ({self.n_arm},), got {arm_tau.shape}.")
-        if hand_tau.shape != (self.n_hand,):
-            raise ParameterError(f"hand_tau must have shape ({self.n_hand},), got {hand_tau.shape}.")
+        arm_tau, hand_tau = self._checked(arm_tau, hand_tau)
         tau = np.concatenate((arm_tau, hand_tau))
         out = tau[self.source]
         out[self.coupled_motor] += tau[self.coupled_source]
@@ -155,11 +149,51 @@ class ActuatorMap:
         Raises:
             ParameterError: `arm_tau` or `hand_tau` has the wrong shape.
         """
-        wanted = self.motor_torques(arm_tau, hand_tau) * self.scale
-        clipped = np.minimum(np.maximum(wanted, self.low), self.high)  # np.clip, without its overhead
-        ctrl = np.zeros(self.nu)
-        ctrl[self.motor_ids] = clipped
-        return ctrl, clipped != wanted
+        arm_tau, hand_tau = self._checked(arm_tau, hand_tau)
+        ctrl, saturated = np.zeros(self.nu), np.empty(self.n_motors, dtype=bool)
+        self._kernel(arm_tau, hand_tau, self.source, self.coupled_motor, self.coupled_source, self.scale, self.low,
+                     self.high, self.motor_ids, ctrl, saturated)
+        return ctrl, saturated
+
+    def _checked(self, arm_tau, hand_tau) -> tuple[np.ndarray, np.ndarray]:
+        """The torques as float arrays of the map's shapes (ParameterError otherwise)."""
+        if not (isinstance(arm_tau, np.ndarray) and arm_tau.dtype == np.float64):
+            arm_tau = np.asarray(arm_tau, dtype=float)
+        if not (isinstance(hand_tau, np.ndarray) and hand_tau.dtype == np.float64):
+            hand_tau = np.asarray(hand_tau, dtype=float)
+        if arm_tau.shape != (self.n_arm,):
+            raise ParameterError(f"arm_tau must have shape ({self.n_arm},), got {arm_tau.shape}.")
+        if hand_tau.shape != (self.n_hand,):
+            raise ParameterError(f"hand_tau must have shape ({self.n_hand},), got {hand_tau.shape}.")
+        return arm_tau, hand_tau
+
+    @property
+    def _kernel(self):
+        """`_motor_ctrl`, compiled when the kernels are used (once per map)."""
+        kernel = self.__dict__.get("_compiled")
+        if kernel is None:
+            kernel = jit.compiled(_motor_ctrl)
+            object.__setattr__(self, "_compiled", kernel)  # a cache, not a field (frozen dataclass)
+        return kernel
+
+
+def _motor_ctrl(arm_tau, hand_tau, source, coupled_motor, coupled_source, scale, low, high, motor_ids, ctrl,
+                saturated) -> None:
+    """ctrl[motor_ids] = clip(V^T tau * scale, low, high), NaN kept; saturated: clipped motors."""
+    n_arm = arm_tau.shape[0]
+    wanted = np.empty(source.shape[0])
+    for k in range(source.shape[0]):
+        j = source[k]
+        wanted[k] = arm_tau[j] if j < n_arm else hand_tau[j - n_arm]
+    for k in range(coupled_motor.shape[0]):  # the J2 motor also carries its follower J1
+        j = coupled_source[k]
+        wanted[coupled_motor[k]] += arm_tau[j] if j < n_arm else hand_tau[j - n_arm]
+    for k in range(source.shape[0]):
+        w = wanted[k] * scale[k]
+        c = low[k] if w < low[k] else w  # np.maximum then np.minimum: NaN propagates
+        c = high[k] if c > high[k] else c
+        ctrl[motor_ids[k]] = c
+        saturated[k] = c != w
 
 
 def _motor(model: mujoco.MjModel, name: str) -> int:

@@ -53,9 +53,11 @@ from typing import Literal
 import mujoco
 import numpy as np
 
+from knifegrip import jit
 from knifegrip.control.robot_model import load_sensed_state
-from knifegrip.control.sensing import Reading, SensorLayout, as_slice
+from knifegrip.control.sensing import Reading, SensorLayout
 from knifegrip.errors import ParameterError
+from knifegrip.geometry.fixed_order import cholesky_solve, gram_cols, mat3_vec, matvec, matvec_t_cols
 from knifegrip.planning.timing import quintic_profile
 
 LoadCompensation = Literal["sensor", "model", "none"]
@@ -223,9 +225,6 @@ class ArmController:
                 f"the arm controller needs 6 arm joints, the layout has {len(self._arm)}."
             )
         self._arm_block = np.ix_(self._arm, self._arm)
-        arm_cols = as_slice(self._arm)
-        self._arm_cols = arm_cols
-        self._arm_square = (arm_cols, arm_cols) if isinstance(arm_cols, slice) else self._arm_block
         self._kp = np.asarray(config.kp, dtype=float)
         self._kd = np.asarray(config.kd, dtype=float)
         self._ki = np.asarray(config.ki, dtype=float)
@@ -237,21 +236,16 @@ class ArmController:
         self._quat = np.zeros(4)
         self._quat_d = np.zeros(4)
         self._rotvec = np.zeros(3)
-        self._wrench = np.zeros(6)
         self._error = np.zeros(6)
         self._error_dot = np.zeros(6)
         self._integral = np.zeros(6)
-        self._reg = config.pinv_damping**2 * np.eye(6)
+        self._reg = float(config.pinv_damping**2)
         self._gram = np.zeros((6, 6))
-        self._task = np.zeros(6)
-        # F order: the layout `jac[:, arm]` had, so the BLAS products take the same path
-        self._j_a = np.zeros((6, 6), order="F")
-        self._j_s = np.zeros((6, 6), order="F")
-        self._mass_a = np.zeros((6, 6))
-        self._alpha = np.zeros(6)
+        self._work = np.zeros((_WORK_ROWS, 6))
+        self._gains = np.array((self._kp, self._kd, self._ki))  # rows K_p, K_d, K_i
         self._limit = float(config.integral_limit)
-        self._kp_l, self._kd_l, self._ki_l = (g.tolist() for g in (self._kp, self._kd, self._ki))
         self._last_time: float | None = None
+        self._law, self._torque = jit.compiled(_arm_law), jit.compiled(_arm_torque)
 
     @property
     def pose_error(self) -> np.ndarray:
@@ -286,86 +280,44 @@ class ArmController:
         if kd.shape != (6,) or not np.all(np.isfinite(kd)) or np.any(kd < 0):
             raise ParameterError(f"kd must be 6 finite non-negative numbers, got {kd!r}")
         self._kd = kd.copy()
-        self._kd_l = self._kd.tolist()
+        self._gains[1] = self._kd
 
     def joint_torques(self, reading: Reading, target: PoseTarget) -> np.ndarray:
         """tau_a for the six arm joints [N m] (before actuator limits), eq. (6) inverted."""
-        # Element-wise arithmetic runs on Python floats (the same IEEE operations as numpy's,
-        # without ~1 us of call overhead per 6-vector); products stay numpy calls on arrays of
-        # the same layout, so the torques are bit for bit those of the plain numpy form.
+        # MuJoCo evaluates the private model (pipeline, quaternions, Jacobians, M); all the
+        # arithmetic is one call of `_arm_law` (compiled, knifegrip.jit), products in a fixed order.
         m, d = self._model, self._data
         load_sensed_state(m, d, self._layout, reading)
-        if self._is_body:
-            pos, rot = d.xpos[self._frame], d.xmat[self._frame].reshape(3, 3)
-        else:
-            pos, rot = d.site_xpos[self._frame], d.site_xmat[self._frame].reshape(3, 3)
-
-        # pose error: position and rotation vector of R_d R^T (world axes)
-        mujoco.mju_mat2Quat(self._quat, rot.reshape(-1))
-        rot_d = np.ascontiguousarray(target.rotation, dtype=float)
+        f = self._frame
+        pos, rot9 = (d.xpos[f], d.xmat[f]) if self._is_body else (d.site_xpos[f], d.site_xmat[f])
+        mujoco.mju_mat2Quat(self._quat, rot9)
+        rot_d = target.rotation
+        if not (rot_d.dtype == np.float64 and rot_d.flags.c_contiguous):
+            rot_d = np.ascontiguousarray(rot_d, dtype=float)
         mujoco.mju_mat2Quat(self._quat_d, rot_d.reshape(-1))
         mujoco.mju_subQuat(self._rotvec, self._quat_d, self._quat)  # frame axes: R_d = R exp(r)
-        e = self._error
-        e[:3] = target.position - pos
-        e[3:] = rot @ self._rotvec
-
-        # Jacobian and bias acceleration Jdot qdot of the frame (full sensed velocity)
         jac, jac_dot = self._jac, self._jac_dot
         mujoco.mj_jac(m, d, jac[:3], jac[3:], pos, self._frame_body)
         mujoco.mj_jacDot(m, d, jac_dot[:3], jac_dot[3:], pos, self._frame_body)
-        qvel = d.qvel
-        twist = (jac @ qvel).tolist()
-        bias_acc = (jac_dot @ qvel).tolist()
-        v_d = (*target.linear_velocity.tolist(), *target.angular_velocity.tolist())
-        ed = [a - b for a, b in zip(v_d, twist)]
-        self._error_dot[:] = ed
-
-        e_l = e.tolist()
-        integral = self._integral
-        if self._last_time is not None:
-            dt, hi = reading.time - self._last_time, self._limit
-            lo = -hi
-            sums = [i + dt * x for i, x in zip(integral.tolist(), e_l)]
-            integral[:] = [lo if v < lo else hi if v > hi else v for v in sums]  # np.clip, NaN kept
-        self._last_time = reading.time
-
-        a_d = (*target.linear_acceleration.tolist(), *target.angular_acceleration.tolist())
-        alpha = self._alpha
-        alpha[:] = [kp * x + kd * xd + ki * i + a - b for kp, kd, ki, x, xd, i, a, b in zip(
-            self._kp_l, self._kd_l, self._ki_l, e_l, ed, integral.tolist(), a_d, bias_acc)]
-
-        j_a = self._j_a
-        j_a[:] = jac[:, self._arm_cols]
-        gram = self._gram
-        np.matmul(j_a, j_a.T, out=gram)
-        gram += self._reg
-        if mujoco.mju_cholFactor(gram, 0.0) == 6:  # in place: gram <- its Cholesky factor
-            mujoco.mju_cholSolve(self._task, gram, alpha)
-            qacc = j_a.T @ self._task
-        else:  # singular with pinv_damping = 0: the Moore-Penrose solution
-            qacc = np.linalg.lstsq(j_a, alpha, rcond=None)[0]
-
         mujoco.mj_fullM(m, d, self._mass)
-        mass_a = self._mass_a
-        mass_a[:] = self._mass[self._arm_square]
-        cols = self._arm_cols
-        tau = mass_a @ qacc + d.qfrc_bias[cols] - d.qfrc_passive[cols]
-        if self.config.load == "sensor":
-            tau += self._sensor_torque(reading)
+        sensor = self.config.load == "sensor"
+        if sensor:
+            jac_s = self._jac_s
+            mujoco.mj_jacSite(m, d, jac_s[:3], jac_s[3:], self._ft_site)
+        integrate = self._last_time is not None
+        dt = reading.time - self._last_time if integrate else 0.0
+        self._last_time = reading.time
+        tau = np.empty(6)
+        if not self._law(pos, rot9, self._rotvec, target.position, target.linear_velocity, target.angular_velocity,
+                         target.linear_acceleration, target.angular_acceleration, jac, jac_dot, d.qvel, self._gains,
+                         self._integral, integrate, dt, self._limit, self._reg, self._arm, self._mass, d.qfrc_bias,
+                         d.qfrc_passive, sensor, d.site_xmat[self._ft_site], reading.ft_force, reading.ft_torque,
+                         self._jac_s, self._work, self._gram, self._error, self._error_dot, tau):
+            # singular with pinv_damping = 0: the Moore-Penrose solution, then the same torques
+            qacc = np.linalg.lstsq(jac[:, self._arm], self._work[0], rcond=None)[0]
+            self._torque(qacc, self._arm, self._mass, d.qfrc_bias, d.qfrc_passive, sensor, d.site_xmat[self._ft_site],
+                         reading.ft_force, reading.ft_torque, self._jac_s, self._work, tau)
         return tau
-
-    def _sensor_torque(self, reading: Reading) -> np.ndarray:
-        """J_s^T f_s: the arm torques that balance the wrench the hand puts on the arm [N m]."""
-        m, d = self._model, self._data
-        site_rot = d.site_xmat[self._ft_site].reshape(3, 3)
-        w = self._wrench
-        w[:3] = site_rot @ reading.ft_force  # wrench the arm exerts on the hand, world axes
-        w[3:] = site_rot @ reading.ft_torque
-        jac_s = self._jac_s
-        mujoco.mj_jacSite(m, d, jac_s[:3], jac_s[3:], self._ft_site)
-        j_s = self._j_s
-        j_s[:] = jac_s[:, self._arm_cols]
-        return j_s.T @ w
 
     def _load(self, reading: Reading) -> None:
         load_sensed_state(self._model, self._data, self._layout, reading)
@@ -375,6 +327,61 @@ class ArmController:
         if self.config.frame_kind == "body":
             return d.xpos[self._frame], d.xmat[self._frame].reshape(3, 3)
         return d.site_xpos[self._frame], d.site_xmat[self._frame].reshape(3, 3)
+
+
+_WORK_ROWS = 6
+"""Rows of `_arm_law`'s scratch: alpha, task, qacc, wrench, twist, Jdot qdot."""
+
+
+def _arm_law(pos, rot9, rotvec, p_d, v_d, w_d, a_d, wd_d, jac, jac_dot, qvel, gains, integral, integrate, dt,
+             limit, reg, arm, mass, bias, passive, sensor, site_rot9, ft_force, ft_torque, jac_s, work, gram,
+             error, error_dot, tau) -> bool:
+    """Eq. (6) from the private model's evaluations: the pose and velocity errors into `error`,
+    `error_dot`, the integral updated (clipped to ±limit, NaN kept), alpha into work[0] and
+    tau_a into `tau`; False (tau unset) when J_a J_a^T + reg I is singular."""
+    alpha, task, qacc, twist, bias_acc = work[0], work[1], work[2], work[4], work[5]
+    tmp = work[3]
+    for i in range(3):
+        error[i] = p_d[i] - pos[i]
+    mat3_vec(rot9, rotvec, tmp)  # the rotation vector in world axes
+    for i in range(3):
+        error[3 + i] = tmp[i]
+    matvec(jac, qvel, twist)
+    matvec(jac_dot, qvel, bias_acc)
+    for i in range(3):
+        error_dot[i] = v_d[i] - twist[i]
+        error_dot[3 + i] = w_d[i] - twist[3 + i]
+    if integrate:
+        lo, hi = -limit, limit
+        for i in range(6):
+            v = integral[i] + dt * error[i]
+            integral[i] = lo if v < lo else hi if v > hi else v  # np.clip, NaN kept
+    for i in range(6):
+        acc = a_d[i] if i < 3 else wd_d[i - 3]
+        alpha[i] = gains[0, i] * error[i] + gains[1, i] * error_dot[i] + gains[2, i] * integral[i] + acc - bias_acc[i]
+    gram_cols(jac, arm, reg, gram)  # J_a J_a^T + lambda^2 I, J_a the arm columns
+    if not cholesky_solve(gram, alpha, task):
+        return False
+    matvec_t_cols(jac, arm, task, qacc)  # J_a^+ alpha = J_a^T (J_a J_a^T + lambda^2 I)^-1 alpha
+    _arm_torque(qacc, arm, mass, bias, passive, sensor, site_rot9, ft_force, ft_torque, jac_s, work, tau)
+    return True
+
+
+def _arm_torque(qacc, arm, mass, bias, passive, sensor, site_rot9, ft_force, ft_torque, jac_s, work, tau) -> None:
+    """tau = M_a qacc + N_a (+ J_s^T f_s with the sensed wrench in world axes, load "sensor")."""
+    n = arm.shape[0]
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += mass[arm[i], arm[j]] * qacc[j]
+        tau[i] = s + bias[arm[i]] - passive[arm[i]]
+    if sensor:
+        w, balance = work[3], work[4]
+        mat3_vec(site_rot9, ft_force, w[0:3])  # the wrench the arm exerts on the hand, world axes
+        mat3_vec(site_rot9, ft_torque, w[3:6])
+        matvec_t_cols(jac_s, arm, w, balance)
+        for i in range(n):
+            tau[i] += balance[i]
 
 
 def _ft_site(model: mujoco.MjModel, layout: SensorLayout) -> int:

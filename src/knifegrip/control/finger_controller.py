@@ -27,10 +27,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 
+from knifegrip import jit
 from knifegrip.control.robot_model import RobotModel
-from knifegrip.control.sensing import Reading, as_slice
+from knifegrip.control.sensing import Reading
+from knifegrip.geometry.fixed_order import mat3_vec, matvec
 
 
 @dataclass(frozen=True)
@@ -121,91 +124,122 @@ class PinchController:
         active = np.concatenate([thumb.hand_columns, index.hand_columns])
         self._hold_kp[active] = 0.0
         self._hold_kd[active] = 0.0
-        self._int_th = [0.0, 0.0, 0.0]  # ∫e dt of each fingertip [m s]
-        self._int_ff = [0.0, 0.0, 0.0]
-        self._int_force = 0.0
         self._last_time: float | None = None
         self._n_hand = n_hand
-        self._finger_index = {t.body_id: (as_slice(t.hand_columns), as_slice(robot.layout.hand_dof[t.hand_columns]))
-                              for t in (thumb, index)}
+        lay = robot.layout
+        self._hand_dof = np.asarray(lay.hand_dof, dtype=int)
+        self._tips = np.array([thumb.body_id, index.body_id])
+        self._local = np.array([thumb.local_point, index.local_point], dtype=float)
+        self._columns = tuple(np.asarray(t.hand_columns, dtype=int) for t in (thumb, index))
+        self._dofs = tuple(self._hand_dof[c] for c in self._columns)
+        self._points = np.zeros((2, 3))
+        self._jacs = np.zeros((2, 3, robot.nv))
+        self._state = np.zeros(_STATE)  # ∫e dt of thumb and index [m s], ∫(F_d - F) dt [N s]
+        self._work = np.zeros((4, 3))
+        self._packed: tuple[FingerGains | None, np.ndarray] = (None, np.zeros(_GAINS))
+        self._tip_points, self._law = jit.compiled(_tip_points), jit.compiled(_pinch_law)
         self.last_points: tuple[np.ndarray, np.ndarray] = (np.zeros(3), np.zeros(3))
         self.last_thumb_force = 0.0
 
     def reset_integrators(self) -> None:
-        self._int_th = [0.0, 0.0, 0.0]
-        self._int_ff = [0.0, 0.0, 0.0]
-        self._int_force = 0.0
+        self._state[:] = 0.0
         self._last_time = None
-
-    def _point(self, tip: FingertipPoint) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """World point, velocity and hand-joint Jacobian (3, n_hand) of a fingertip point."""
-        data = self._robot.data
-        rot = data.xmat[tip.body_id].reshape(3, 3)
-        point = data.xpos[tip.body_id] + rot @ tip.local_point
-        jac = self._robot.point_jacobian_translation(point, tip.body_id)
-        vel = jac @ data.qvel
-        # Only the finger's own joints push on its tip: the wrist is held, the arm is the
-        # arm controller's.
-        hand_jac = np.zeros((3, self._n_hand))
-        columns, dofs = self._finger_index[tip.body_id]
-        hand_jac[:, columns] = jac[:, dofs]
-        return point, vel, hand_jac
 
     def joint_torques(self, reading: Reading, command: FingerCommand, *, robot_updated: bool = False) -> np.ndarray:
         """Hand joint torques (all hand joints, followers included) for one tick."""
+        # MuJoCo gives the fingertips' Jacobians; the law is one call of `_pinch_law`
+        # (compiled, knifegrip.jit), products in a fixed order.
+        robot = self._robot
         if not robot_updated:
-            self._robot.update(reading)
-        g = self.gains
+            robot.update(reading)
         dt = 0.0 if self._last_time is None else reading.time - self._last_time
         self._last_time = reading.time
-        lay = self._robot.layout
-        tau = self._robot.bias()[lay.index.hand_dof].copy()
-        tau += self._hold_kp * (self.hold_ref - reading.hand_q) - self._hold_kd * reading.hand_qd
-
-        p_th, v_th, j_th = self._point(self.thumb)
-        p_ff, v_ff, j_ff = self._point(self.index)
-        self.last_points = (p_th, p_ff)
-
-        # Element-wise arithmetic on Python floats (the same IEEE operations, in the same order,
-        # as numpy's on 3-vectors, without ~0.5 us of call overhead each); products stay numpy.
-        n = command.thumb_normal
-        kp, ki, kd = g.kp, g.ki, g.kd
-        e, self._int_th = _error_and_integral(command.thumb_point, p_th, self._int_th, dt, g.integral_limit)
+        data = robot.data
+        points, jacs = self._points, self._jacs
+        self._tip_points(data.xpos, data.xmat, self._tips, self._local, points)
+        for k in range(2):  # only the finger's own joints push on its tip (the law reads its columns)
+            mujoco.mj_jac(robot.model, data, jacs[k], None, points[k], int(self._tips[k]))
         measured = float(reading.tactile_normal_force[self.thumb.tactile_slot])
         self.last_thumb_force = measured
-        f_th = np.array([kp * x + ki * i - kd * (v - vd) + f for x, i, v, vd, f in zip(  # position law + f_1,d
-            e, self._int_th, v_th.tolist(), command.thumb_velocity.tolist(), command.thumb_feedforward.tolist())])
-        if command.thumb_force is not None:  # else closing: position control in every direction
-            error = command.thumb_force - measured
-            self._int_force = min(max(self._int_force + error * dt, -g.force_integral_limit), g.force_integral_limit)
-            normal_force = command.thumb_force + g.force_kp * error + g.force_ki * self._int_force
-            f_th = _across(n) @ f_th
-            f_th += n * (max(normal_force, 0.0) - g.force_kd * float(n @ (v_th - command.thumb_velocity)))
-
-        e, self._int_ff = _error_and_integral(command.index_point, p_ff, self._int_ff, dt, g.integral_limit)
-        f_ff = np.array([f + kp * x + ki * i - kd * (v - vd) for f, x, i, v, vd in zip(
-            command.index_feedforward.tolist(), e, self._int_ff, v_ff.tolist(), command.index_velocity.tolist())])
-
-        tau += j_th.T @ f_th + j_ff.T @ f_ff
+        force = command.thumb_force
+        tau = np.empty(self._n_hand)
+        self._law(jacs, data.qvel, data.qfrc_bias, self._hand_dof, self._hold_kp, self._hold_kd, self.hold_ref,
+                  reading.hand_q, reading.hand_qd, points, command.thumb_point, command.index_point,
+                  command.thumb_velocity, command.index_velocity, command.thumb_feedforward, command.index_feedforward,
+                  command.thumb_normal, force is not None, 0.0 if force is None else float(force), measured,
+                  self._gain_array(), self._state, dt, *self._columns, *self._dofs, self._work, tau)
+        self.last_points = (points[0].copy(), points[1].copy())
         return tau
 
+    def _gain_array(self) -> np.ndarray:
+        """The gains as `_pinch_law` reads them, packed again only when `gains` is replaced."""
+        g = self.gains
+        if self._packed[0] is not g:
+            self._packed = (g, np.array((g.kp, g.ki, g.kd, g.integral_limit, g.force_kp, g.force_ki, g.force_kd,
+                                         g.force_integral_limit), dtype=float))
+        return self._packed[1]
 
-def _across(n: np.ndarray) -> np.ndarray:
-    """I - n n^T (3x3), the same operations as ``np.eye(3) - np.outer(n, n)`` on floats."""
-    a, b, c = n.tolist()
-    ab, ac, bc = a * b, a * c, b * c
-    return np.array(((1.0 - a * a, 0.0 - ab, 0.0 - ac), (0.0 - b * a, 1.0 - b * b, 0.0 - bc),
-                     (0.0 - c * a, 0.0 - c * b, 1.0 - c * c)))
+
+_STATE = 7
+_GAINS = 8
 
 
-def _error_and_integral(target: np.ndarray, point: np.ndarray, integral: list[float], dt: float,
-                        limit: float) -> tuple[list[float], list[float]]:
-    """e = target - point [m] and the integral after this tick, clipped to ±limit [m s], on
-    floats: the same operations as ``np.clip(integral + e * dt, -limit, limit)`` (NaN kept)."""
-    e = [a - b for a, b in zip(target.tolist(), point.tolist())]
-    lo = -limit
-    sums = [i + x * dt for i, x in zip(integral, e)]
-    return e, [limit if v > limit else lo if v < lo else v for v in sums]
+def _tip_points(xpos, xmat, bodies, local, points) -> None:
+    """points[k] = x_b + R_b local[k]: the controlled point of each fingertip, world frame."""
+    for k in range(bodies.shape[0]):
+        b = bodies[k]
+        mat3_vec(xmat[b], local[k], points[k])
+        for i in range(3):
+            points[k, i] += xpos[b, i]
+
+
+def _pinch_law(jacs, qvel, bias, hand_dof, hold_kp, hold_kd, hold_ref, hand_q, hand_qd, points, p1_d, p2_d,
+               v1_d, v2_d, f1_d, f2_d, n, force_control, force_d, measured, gains, state, dt, th_cols, ff_cols,
+               th_dofs, ff_dofs, work, tau) -> None:
+    """tau = N_h + hold PD + J_1^T F_1 + J_2^T F_2 (the module docstring's law) into `tau`; the
+    integrals in `state` updated (gains: kp, ki, kd, integral_limit, force_kp, force_ki,
+    force_kd, force_integral_limit)."""
+    kp, ki, kd, limit = gains[0], gains[1], gains[2], gains[3]
+    vel, f_th, f_ff, tmp = work[0], work[1], work[2], work[3]
+    for i in range(hand_dof.shape[0]):
+        tau[i] = bias[hand_dof[i]] + (hold_kp[i] * (hold_ref[i] - hand_q[i]) - hold_kd[i] * hand_qd[i])
+
+    matvec(jacs[0], qvel, vel)  # thumb: position law + f_1,d
+    for i in range(3):
+        e = p1_d[i] - points[0, i]
+        state[i] = _clipped(state[i] + e * dt, limit)
+        f_th[i] = kp * e + ki * state[i] - kd * (vel[i] - v1_d[i]) + f1_d[i]
+    if force_control:  # else closing: position control in every direction
+        error = force_d - measured
+        state[6] = min(max(state[6] + error * dt, -gains[7]), gains[7])
+        normal_force = force_d + gains[4] * error + gains[5] * state[6]
+        for i in range(3):  # S⊥ f = (I - n n^T) f
+            tmp[i] = f_th[i] - n[i] * (n[0] * f_th[0] + n[1] * f_th[1] + n[2] * f_th[2])
+        along = max(normal_force, 0.0) - gains[6] * (n[0] * (vel[0] - v1_d[0]) + n[1] * (vel[1] - v1_d[1])
+                                                    + n[2] * (vel[2] - v1_d[2]))
+        for i in range(3):
+            f_th[i] = tmp[i] + n[i] * along
+
+    matvec(jacs[1], qvel, vel)  # index: position law + f_2,d
+    for i in range(3):
+        e = p2_d[i] - points[1, i]
+        state[3 + i] = _clipped(state[3 + i] + e * dt, limit)
+        f_ff[i] = f2_d[i] + kp * e + ki * state[3 + i] - kd * (vel[i] - v2_d[i])
+
+    _add_jt(jacs[0], th_cols, th_dofs, f_th, tau)
+    _add_jt(jacs[1], ff_cols, ff_dofs, f_ff, tau)
+
+
+def _clipped(v: float, limit: float) -> float:
+    """v clipped to ±limit, NaN kept (np.clip's result)."""
+    return limit if v > limit else -limit if v < -limit else v
+
+
+def _add_jt(jac, cols, dofs, f, tau) -> None:
+    """tau[cols[k]] += J[:, dofs[k]] · f: a fingertip force through its finger's own joints."""
+    for k in range(cols.shape[0]):
+        d = dofs[k]
+        tau[cols[k]] += jac[0, d] * f[0] + jac[1, d] * f[1] + jac[2, d] * f[2]
 
 
 __all__ = ["FingerCommand", "FingerGains", "FingertipPoint", "PinchController"]

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from knifegrip import jit
+from knifegrip.geometry.fixed_order import mat3_vec, quat_to_mat
 
 
 class JointIndex(NamedTuple):
@@ -115,9 +116,9 @@ class Reading:
 class Sensors:
     """Reads a `Reading` from the simulation; the one door between physics and control.
 
-    A read costs a few microseconds plus ~1 us per contact: index arrays become slices where
-    they are contiguous, and the contact loop runs on Python lists (geom ids, slots, bodies)
-    with `mj_contactForce` called only for contacts between the knife and a tactile geom."""
+    A read is one call of `_read` (compiled, knifegrip.jit) into one new buffer, whose views
+    are the reading's fields: the state copies, the knife's rotation and angular velocity, and
+    the tactile loop over the contacts."""
 
     def __init__(self, model: mujoco.MjModel, layout: SensorLayout) -> None:
         self._model = model
@@ -126,21 +127,22 @@ class Sensors:
         self._n = n
         slot = np.full(model.ngeom, -1, dtype=int)
         slot[layout.tactile_geoms] = np.arange(n)
-        self._geom_slot: list[int] = slot.tolist()
-        self._knife_geom: list[bool] = (model.geom_bodyid == layout.knife_body).tolist()
-        self._wrench = np.zeros(6)
-        self._rot9 = np.zeros(9)
         self._arm_q, self._arm_v, self._hand_q, self._hand_v = layout.index
-        self._force = slice(layout.force_adr, layout.force_adr + 3)
-        self._torque = slice(layout.torque_adr, layout.torque_adr + 3)
-        # the compiled contact loop (knifegrip.jit, the same numbers), for elliptic cones only
-        # (there mj_contactForce is the contact's efc forces as they are)
-        self._kernel = jit.kernel("tactile") if jit.enabled() and model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else None
-        self._slot_table, self._knife_table = slot, np.array(self._knife_geom, dtype=bool)
+        self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+        self._slot_table, self._knife_table = slot, model.geom_bodyid == layout.knife_body
         self._sums = np.zeros((n, 8))
+        self._adr = np.array((layout.force_adr, layout.torque_adr, layout.knife_qpos, layout.knife_dof))
+        nq, nv = model.nq, model.nv
         kq, kv = layout.knife_qpos, layout.knife_dof
-        self._knife_pos, self._knife_quat = slice(kq, kq + 3), slice(kq + 3, kq + 7)
-        self._knife_lin, self._knife_ang = slice(kv, kv + 3), slice(kv + 3, kv + 6)
+        # one buffer per reading: qpos | qvel | F/T | knife rotation | knife angular velocity
+        self._size = nq + nv + 6 + 9 + 3
+        self._knife_pos = slice(kq, kq + 3)
+        self._knife_lin = slice(nq + kv, nq + kv + 3)
+        self._ft = nq + nv
+        self._rot = self._ft + 6
+        self._read, self._nq = jit.compiled(_read), nq
+        self._no_contacts = (np.zeros((0, 2), dtype=np.int32), np.zeros((0, 9)), np.zeros((0, 3)), np.zeros(0),
+                             np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int32))
 
     @property
     def layout(self) -> SensorLayout:
@@ -151,78 +153,123 @@ class Sensors:
         # Encoders and vision sample the state at data.time, i.e. after the last step
         # (qpos, qvel); the F/T sensor and the tactile contacts were evaluated inside that
         # step, at its start: they lag by one physics step (2 ms), like a real sensor bus.
-        # One copy of each state vector; the reading's fields are views of these private copies.
-        qpos, qvel, sensor = data.qpos.copy(), data.qvel.copy(), data.sensordata
-        mujoco.mju_quat2Mat(self._rot9, qpos[self._knife_quat])
-        knife_rot = self._rot9.reshape(3, 3).copy()
-        force, point, normal = self._tactile(data)
+        # One private buffer per reading, filled by `_read` (compiled, knifegrip.jit); the
+        # reading's fields are views of it.
+        n = self._n
+        buf, force, point, normal = np.empty(self._size), np.zeros((n, 3)), np.full((n, 3), np.nan), np.zeros(n)
+        contacts = self._contacts(data)
+        self._read(data.qpos, data.qvel, data.sensordata, self._adr, buf, *contacts, self._slot_table,
+                   self._knife_table, self._sums, force, normal, point)
+        nq, ft, rot = self._nq, self._ft, self._rot
+        qpos, qvel = buf[:nq], buf[nq:ft]
         return Reading(
             time=float(data.time),
             arm_q=qpos[self._arm_q],
             arm_qd=qvel[self._arm_v],
             hand_q=qpos[self._hand_q],
             hand_qd=qvel[self._hand_v],
-            ft_force=sensor[self._force].copy(),
-            ft_torque=sensor[self._torque].copy(),
+            ft_force=buf[ft:ft + 3],
+            ft_torque=buf[ft + 3:rot],
             knife_pos=qpos[self._knife_pos],
-            knife_rot=knife_rot,
-            knife_lin_vel=qvel[self._knife_lin],
-            knife_ang_vel=knife_rot @ qvel[self._knife_ang],
+            knife_rot=buf[rot:rot + 9].reshape(3, 3),
+            knife_lin_vel=buf[self._knife_lin],
+            knife_ang_vel=buf[rot + 9:],
             tactile_force=force,
             tactile_point=point,
             tactile_normal_force=normal,
         )
 
-    def _tactile(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        # Sums run on Python floats per touched slot (the same additions, in contact order, as
-        # numpy rows would do) and become arrays once at the end.
-        n = self._n
-        force = np.zeros((n, 3))
-        point = np.full((n, 3), np.nan)
-        normal = np.zeros(n)
+    def _contacts(self, data: mujoco.MjData) -> tuple:
+        """The contact arrays `_read`'s tactile loop reads (empty: no loop)."""
         if not data.ncon:
-            return force, point, normal
-        contacts = data.contact
-        if self._kernel is not None:
-            return self._compiled(contacts, data, force, point, normal)
-        slot_of, knife = self._geom_slot, self._knife_geom
-        frames = pos = None
-        w = self._wrench
-        sums: dict[int, list[float]] = {}  # slot -> [fx, fy, fz, normal, mx, my, mz]
-        for i, (g1, g2) in enumerate(contacts.geom.tolist()):
-            s1, s2 = slot_of[g1], slot_of[g2]
-            if s1 >= 0 and knife[g2]:
-                slot, sign = s1, -1.0  # contact force acts from geom1 on geom2
-            elif s2 >= 0 and knife[g1]:
-                slot, sign = s2, 1.0
-            else:
-                continue
-            if frames is None:
-                frames, pos = contacts.frame, contacts.pos
-            mujoco.mj_contactForce(self._model, data, i, w)
-            fx, fy, fz = (frames[i].reshape(3, 3).T @ w[:3]).tolist()
-            f_n = float(w[0])
-            px, py, pz = pos[i].tolist()
-            acc = sums.setdefault(slot, [0.0] * 7)
-            acc[0] += sign * fx
-            acc[1] += sign * fy
-            acc[2] += sign * fz
-            acc[3] += f_n
-            acc[4] += f_n * px
-            acc[5] += f_n * py
-            acc[6] += f_n * pz
-        for slot, (fx, fy, fz, f_n, mx, my, mz) in sums.items():
-            force[slot] = (fx, fy, fz)
+            return self._no_contacts
+        c = data.contact
+        return c.geom, c.frame, c.pos, *contact_frame_forces(self._model, data, self._elliptic)
+
+
+def contact_frame_forces(model: mujoco.MjModel, data: mujoco.MjData, elliptic: bool) -> tuple:
+    """(forces, address, dim): contact i's force in its own frame is forces[address[i]:][:dim[i]]
+    (normal first; zero where address < 0). On elliptic cones these are the efc forces as they
+    are (what mj_contactForce returns there); on other cones mj_contactForce's, one call a contact."""
+    contacts = data.contact
+    if elliptic:
+        return data.efc_force, contacts.efc_address, contacts.dim
+    n = data.ncon
+    forces, w = np.zeros(3 * n), np.zeros(6)
+    for i in range(n):
+        mujoco.mj_contactForce(model, data, i, w)
+        forces[3 * i:3 * i + 3] = w[:3]
+    return forces, np.arange(0, 3 * n, 3, dtype=np.int32), np.full(n, 3, dtype=np.int32)
+
+
+def _read(qpos, qvel, sensor, adr, buf, geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums, force,
+          normal, point) -> None:
+    """A reading into `buf` (qpos | qvel | F/T force, torque | knife rotation, row-major | knife
+    angular velocity, world) and the tactile fields (`tactile_sums`). adr: F/T sensor addresses, knife qpos and dof addresses."""
+    nq, nv = qpos.shape[0], qvel.shape[0]
+    for i in range(nq):
+        buf[i] = qpos[i]
+    for i in range(nv):
+        buf[nq + i] = qvel[i]
+    ft = nq + nv
+    for i in range(3):
+        buf[ft + i] = sensor[adr[0] + i]
+        buf[ft + 3 + i] = sensor[adr[1] + i]
+    rot = buf[ft + 6:ft + 15]
+    quat_to_mat(qpos[adr[2] + 3:adr[2] + 7], rot)
+    mat3_vec(rot, qvel[adr[3] + 3:adr[3] + 6], buf[ft + 15:ft + 18])  # the knife's frame -> world
+    tactile_sums(geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums, force, normal, point)
+
+
+def tactile_sums(geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums, force, normal, point) -> None:
+    """Per tactile slot, in contact order: the force the knife puts on the geom, the sum of the
+    normal forces and their force-weighted mean point (the contacts' own-frame forces as
+    `contact_frame_forces` gives them). `sums`: scratch, a row of 8 per slot."""
+    w = np.zeros(3)
+    for k in range(sums.shape[0]):
+        for j in range(8):
+            sums[k, j] = 0.0
+    for i in range(geom.shape[0]):
+        g1, g2 = geom[i, 0], geom[i, 1]
+        s1, s2 = slot_of[g1], slot_of[g2]
+        if s1 >= 0 and knife[g2]:
+            slot, sign = s1, -1.0  # the contact force acts from geom1 on geom2
+        elif s2 >= 0 and knife[g1]:
+            slot, sign = s2, 1.0
+        else:
+            continue
+        f_n = contact_force(frame[i], efc_force, efc_adr[i], dim[i], w)
+        sums[slot, 0] += sign * w[0]
+        sums[slot, 1] += sign * w[1]
+        sums[slot, 2] += sign * w[2]
+        sums[slot, 3] += f_n
+        sums[slot, 4] += f_n * pos[i, 0]
+        sums[slot, 5] += f_n * pos[i, 1]
+        sums[slot, 6] += f_n * pos[i, 2]
+        sums[slot, 7] = 1.0
+    for slot in range(sums.shape[0]):
+        if sums[slot, 7] != 0.0:
+            force[slot, 0], force[slot, 1], force[slot, 2] = sums[slot, 0], sums[slot, 1], sums[slot, 2]
+            f_n = sums[slot, 3]
             normal[slot] = f_n
             if f_n > 0:
-                point[slot] = (mx / f_n, my / f_n, mz / f_n)
-        return force, point, normal
+                point[slot, 0] = sums[slot, 4] / f_n
+                point[slot, 1] = sums[slot, 5] / f_n
+                point[slot, 2] = sums[slot, 6] / f_n
 
-    def _compiled(self, contacts, data: mujoco.MjData, force: np.ndarray, point: np.ndarray,
-                  normal: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        self._kernel(contacts.geom, contacts.frame, contacts.pos, data.efc_force, contacts.efc_address, contacts.dim,
-                     self._slot_table, self._knife_table, self._sums, force, normal, point)
-        return force, point, normal
+
+def contact_force(frame9, efc_force, adr, dim, w) -> float:
+    """A contact's force in world axes into w (frame^T f, f its own-frame force: normal, then
+    the two tangential components when dim > 1) and its normal force returned."""
+    f0 = f1 = f2 = 0.0
+    if adr >= 0:
+        f0 = efc_force[adr]
+        if dim > 1:
+            f1 = efc_force[adr + 1]
+            f2 = efc_force[adr + 2]
+    for j in range(3):
+        w[j] = frame9[j] * f0 + frame9[3 + j] * f1 + frame9[6 + j] * f2
+    return f0
 
 
 def as_slice(idx: np.ndarray) -> slice | np.ndarray:

@@ -564,7 +564,7 @@ def solve_contact_forces(
     _check_inputs(inp)
     if _jit.enabled():  # the same code compiled (knifegrip.jit): the same numbers
         out = np.zeros(_N_OUT)
-        if not _jit.kernel("solve")(np.array(inp), out):
+        if not _jit.compiled(_solve)(np.array(inp), out):
             return _degenerate()
         buf = out.tolist()
     else:
