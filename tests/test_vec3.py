@@ -25,3 +25,17 @@ def test_as_slice_only_for_runs():
     assert as_slice(np.array([3, 4, 5])) == slice(3, 6)
     gaps = as_slice(np.array([3, 5]))
     assert isinstance(gaps, np.ndarray) and gaps.tolist() == [3, 5]
+
+
+def test_rotation_angle_is_the_rotation_vectors_norm():
+    from scipy.spatial.transform import Rotation  # noqa: PLC0415
+
+    from knifegrip.geometry.vec3 import rotation_angle_deg  # noqa: PLC0415
+
+    rng = np.random.default_rng(9)
+    for scale in (1e-7, 1e-3, 1.0, 3.14):
+        for v in rng.normal(size=(300, 3)):
+            v = v / np.linalg.norm(v) * min(scale * rng.uniform(0.5, 1.0), np.pi - 1e-6)
+            R = Rotation.from_rotvec(v).as_matrix()
+            expected = np.degrees(np.linalg.norm(Rotation.from_matrix(R).as_rotvec()))
+            assert abs(rotation_angle_deg(R) - expected) <= 1e-9 * max(1.0, expected)

@@ -33,6 +33,7 @@ from knifegrip.control.finger_controller import FingerCommand
 from knifegrip.control.sensing import Reading
 from knifegrip.control.wrap import WrapCloser, WrapJoint, WrapSettings
 from knifegrip.geometry import handle_end, mass_properties, point_p0
+from knifegrip.geometry.vec3 import cross3, rotation_angle_deg
 from knifegrip.sim.grasp_log import GraspLog
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
 from knifegrip.sim.poses import TurnAbout, still
@@ -257,7 +258,7 @@ class _Episode:
         p, R = target.position, target.rotation
         c = self._cmd_palm
         pts = [p + R @ c["thumb_point"], p + R @ c["index_point"]]
-        vel = [target.linear_velocity + np.cross(target.angular_velocity, x - p) for x in pts]
+        vel = [target.linear_velocity + cross3(target.angular_velocity, x - p) for x in pts]  # = np.cross
         force = c["force"]
         index_ff = R @ c["index_ff"]
         gain = 1.0 if self.phase_now in self.settings.pushback_phases else self.pushback_fade
@@ -303,7 +304,7 @@ class _Episode:
         log.link_force[k] = reading.tactile_normal_force
         log.board_gap[k] = self.board_gap()
         log.thumb_normal[k] = reading.tactile_normal_force[self.th_slot]
-        log.saturated[k] = bool(sat.any())
+        log.saturated[k] = np.count_nonzero(sat) > 0  # = sat.any(), without its Python layer
         log.n = k + 1
         if self.observer is not None:
             self.observer(self.data, phase, log, k)
@@ -502,7 +503,8 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
 
     def held() -> str:
         pos, rot = ep.knife_in_palm()
-        moved, turned = np.linalg.norm(pos - palm_ref[0]), _rotation_deg(rot @ palm_ref[1].T)
+        # a check every tick: the closed-form angle, not scipy's (≈ 70 µs a call; equal to rounding)
+        moved, turned = np.linalg.norm(pos - palm_ref[0]), rotation_angle_deg(rot @ palm_ref[1].T)
         if moved > s.drop_m or turned > s.drop_deg:
             return f"the knife moved {1000 * moved:.0f} mm / {turned:.0f}° relative to the palm"
         return ""
