@@ -149,21 +149,20 @@ class _Recorder:
 
 @pytest.fixture(scope="module")
 def recorded():
-    """The arguments of every kernel on every 40th of its calls in the default chef episode."""
-    from knifegrip.geometry import resolve_knife  # noqa: PLC0415
-    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: PLC0415
-    from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: PLC0415
+    """The arguments of every kernel on every 40th of its calls in the default episode of
+    `knifegrip run` (phase 1 and phase 2)."""
+    from knifegrip import bench  # noqa: PLC0415
+    from knifegrip.episode import run_scenario  # noqa: PLC0415
 
     before, real = jit.enabled(), jit.compiled
     jit.enable(True)
     recorder = _Recorder(real, 40)
     jit.compiled = recorder
     try:
-        run = run_pivot(compile_scene(SceneConfig(knife=resolve_knife("chef"))), PivotSettings())
+        run_scenario(bench.scenario(), out=None)
     finally:
         jit.compiled = real
         jit.enable(before)
-    assert run.success
     return recorder.calls
 
 
@@ -172,11 +171,14 @@ def _names(calls) -> set[str]:
 
 
 def test_every_kernel_of_the_loop_ran(recorded):
-    assert {"_read", "_arm_law", "_tip_points", "_pinch_law", "_motor_ctrl", "_group_sums", "_solve"} <= _names(recorded)
+    assert set(KERNELS) <= _names(recorded)
 
 
-@pytest.mark.parametrize("name", ["_read", "_arm_law", "_tip_points", "_pinch_law", "_motor_ctrl", "_group_sums",
-                                  "_solve"])
+KERNELS = ("_read", "_arm_law", "_tip_points", "_pinch_law", "_motor_ctrl", "_group_sums", "_solve", "_turn_about",
+           "_carried", "_drift")
+
+
+@pytest.mark.parametrize("name", KERNELS)
 def test_each_kernel_is_its_source_on_an_episodes_ticks_and_on_random_inputs(recorded, name):
     rng = np.random.default_rng(11)
     (fn, calls), = [(f, c) for f, c in recorded.items() if f.__name__ == name]

@@ -30,7 +30,7 @@ def test_as_slice_only_for_runs():
 def test_rotation_angle_is_the_rotation_vectors_norm():
     from scipy.spatial.transform import Rotation  # noqa: PLC0415
 
-    from knifegrip.geometry.vec3 import rotation_angle_deg  # noqa: PLC0415
+    from knifegrip.geometry.fixed_order import rotation_angle_deg  # noqa: PLC0415
 
     rng = np.random.default_rng(9)
     for scale in (1e-7, 1e-3, 1.0, 3.14):

@@ -29,17 +29,24 @@ class RobotModel:
         self._layout = layout
         self.nv = self.model.nv
         self._mass = np.zeros((self.nv, self.nv))
+        self._inertia_stale = True
 
     @property
     def layout(self) -> SensorLayout:
         return self._layout
 
     def update(self, reading: Reading) -> None:
-        """Load the sensed joint state and evaluate kinematics, M and bias forces."""
-        load_sensed_state(self.model, self.data, self._layout, reading)
+        """Load the sensed joint state and evaluate kinematics and bias forces (M on demand)."""
+        # the composite inertia (mj_crb) only when `mass_matrix` asks: the pinch and phase 2
+        # read bias and Jacobians only, and nothing else depends on it
+        load_sensed_state(self.model, self.data, self._layout, reading, inertia=False)
+        self._inertia_stale = True
 
     def mass_matrix(self) -> np.ndarray:
         """Dense joint-space mass matrix (nv x nv), armature included."""
+        if self._inertia_stale:
+            mujoco.mj_crb(self.model, self.data)
+            self._inertia_stale = False
         mujoco.mj_fullM(self.model, self.data, self._mass)
         return self._mass
 
@@ -68,10 +75,11 @@ class RobotModel:
 
 
 def load_sensed_state(
-    model: mujoco.MjModel, data: mujoco.MjData, layout: SensorLayout, reading: Reading
+    model: mujoco.MjModel, data: mujoco.MjData, layout: SensorLayout, reading: Reading, *, inertia: bool = True
 ) -> None:
     """Write the sensed joint state into a controller's PRIVATE data and run the position and
-    velocity stages (kinematics, Jacobians, M, bias). Never pass the simulation's data."""
+    velocity stages (kinematics, Jacobians, M unless `inertia` is False, bias). Never pass the
+    simulation's data."""
     ix = layout.index
     qpos, qvel = data.qpos, data.qvel
     qpos[ix.arm_qpos] = reading.arm_q
@@ -80,7 +88,8 @@ def load_sensed_state(
     qvel[ix.hand_dof] = reading.hand_qd
     mujoco.mj_kinematics(model, data)
     mujoco.mj_comPos(model, data)
-    mujoco.mj_crb(model, data)
+    if inertia:
+        mujoco.mj_crb(model, data)
     mujoco.mj_comVel(model, data)
     mujoco.mj_passive(model, data)
     mujoco.mj_rne(model, data, 0, data.qfrc_bias)

@@ -117,6 +117,36 @@ def quat_to_mat(q: np.ndarray, out: np.ndarray) -> None:
     out[7] = 2.0 * (q23 + q01)
 
 
+def mat3_mat3(a9: np.ndarray, b9: np.ndarray, out: np.ndarray) -> None:
+    """out = A B for 3x3 matrices stored row-major in 9 entries (out must not alias a or b)."""
+    for i in range(3):
+        for j in range(3):
+            out[3 * i + j] = (0.0 + a9[3 * i] * b9[j]) + a9[3 * i + 1] * b9[3 + j] + a9[3 * i + 2] * b9[6 + j]
+
+
+def rotvec_to_mat(r: np.ndarray, out: np.ndarray) -> None:
+    """out = exp([r]x), row-major in 9 entries: the quaternion of axis r/|r| and angle |r| (as
+    MuJoCo's mju_axisAngle2Quat builds it), then `quat_to_mat`."""
+    angle = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    q = np.zeros(4)
+    if angle == 0.0:
+        q[0] = 1.0
+    else:
+        half = math.sin(angle * 0.5)
+        q[0] = math.cos(angle * 0.5)
+        for i in range(3):
+            q[1 + i] = r[i] / angle * half
+    quat_to_mat(q, out)
+
+
+def rotation_angle_deg(m: np.ndarray) -> float:
+    """The angle of the rotation m (3x3) [deg], in [0, 180]: atan2(|axis part|, cos part), as
+    accurate near 0 and 180 as the rotation vector's norm (scipy's `as_rotvec`), to rounding."""
+    x, y, z = m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]
+    sin = 0.5 * math.sqrt(x * x + y * y + z * z)
+    return math.degrees(math.atan2(sin, 0.5 * (m[0, 0] + m[1, 1] + m[2, 2] - 1.0)))
+
+
 def cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """out = a x b (3-vectors; out must not alias a or b)."""
     out[0] = a[1] * b[2] - a[2] * b[1]
@@ -124,4 +154,4 @@ def cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     out[2] = a[0] * b[1] - a[1] * b[0]
 
 
-__all__ = ["cholesky_solve", "cross", "dot", "gram_cols", "mat3_vec", "matvec", "quat_to_mat", "matvec_t", "matvec_t_cols"]
+__all__ = ["cholesky_solve", "cross", "dot", "gram_cols", "mat3_mat3", "mat3_vec", "matvec", "quat_to_mat", "rotation_angle_deg", "rotvec_to_mat", "matvec_t", "matvec_t_cols"]

@@ -7,8 +7,6 @@ those of numpy (tested), in ~1 us.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 
@@ -19,12 +17,4 @@ def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
 
 
-def rotation_angle_deg(R: np.ndarray) -> float:
-    """The angle of the rotation R (3x3) [deg], in [0, 180]: atan2(|axis part|, cos part), as
-    accurate near 0 and 180 as the rotation vector's norm (scipy's `as_rotvec`), to rounding."""
-    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
-    sin = 0.5 * math.sqrt((h - f) ** 2 + (c - g) ** 2 + (d - b) ** 2)
-    return math.degrees(math.atan2(sin, 0.5 * (a + e + i - 1.0)))
-
-
-__all__ = ["cross3", "rotation_angle_deg"]
+__all__ = ["cross3"]

@@ -22,6 +22,7 @@ episode with its reason. Controllers read `Reading`s only; the log is ground tru
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -29,11 +30,12 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from knifegrip import jit
 from knifegrip.control.finger_controller import FingerCommand
 from knifegrip.control.sensing import Reading
 from knifegrip.control.wrap import WrapCloser, WrapJoint, WrapSettings
 from knifegrip.geometry import handle_end, mass_properties, point_p0
-from knifegrip.geometry.vec3 import cross3, rotation_angle_deg
+from knifegrip.geometry.fixed_order import cross, mat3_vec, rotation_angle_deg
 from knifegrip.sim.grasp_log import GraspLog
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
 from knifegrip.sim.poses import TurnAbout, still
@@ -155,6 +157,49 @@ def _rotation_deg(R: np.ndarray) -> float:
     return float(np.degrees(np.linalg.norm(Rotation.from_matrix(R).as_rotvec())))
 
 
+_CARRIED = ("thumb_point", "index_point", "thumb_normal", "thumb_ff", "index_ff")
+"""The palm-frame vectors of the frozen pinch command, in `_carried`'s order."""
+
+
+def _carried(p, rot, v, omega, palm, push, out) -> None:
+    """The palm-frame pinch command carried with the palm's pose (p, rot) and twist (v, omega):
+    out rows = points, thumb normal, thumb and index feed-forwards (the index's less push times
+    the normal), the points' velocities v + omega x (x - p)."""
+    rot9, arm, turn = rot.reshape(9), np.empty(3), np.empty(3)
+    for k in range(5):
+        mat3_vec(rot9, palm[k], out[k])
+    for k in range(2):
+        for i in range(3):
+            out[k, i] += p[i]
+    for i in range(3):
+        out[4, i] = out[4, i] - push * out[2, i]
+    for k in range(2):
+        for i in range(3):
+            arm[i] = out[k, i] - p[i]
+        cross(omega, arm, turn)
+        for i in range(3):
+            out[5 + k, i] = v[i] + turn[i]
+
+
+def _drift(palm_pos, palm_rot9, knife_pos, knife_rot, ref_pos, ref_rot) -> tuple[float, float]:
+    """|R^T (x - p) - ref_pos| [m] and the angle of (R^T K) ref_rot^T [deg]: the knife's pose
+    (x, K) in the palm's (p, R) against a reference pose in the palm frame."""
+    d, pos, rel, turn = np.empty(3), np.empty(3), np.empty((3, 3)), np.empty((3, 3))
+    for i in range(3):
+        d[i] = knife_pos[i] - palm_pos[i]
+    for i in range(3):  # R^T d and R^T K (R row-major in 9)
+        pos[i] = (0.0 + palm_rot9[i] * d[0]) + palm_rot9[3 + i] * d[1] + palm_rot9[6 + i] * d[2]
+        for j in range(3):
+            rel[i, j] = (0.0 + palm_rot9[i] * knife_rot[0, j]) + palm_rot9[3 + i] * knife_rot[1, j] \
+                + palm_rot9[6 + i] * knife_rot[2, j]
+    moved = 0.0
+    for i in range(3):
+        moved += (pos[i] - ref_pos[i]) * (pos[i] - ref_pos[i])
+        for j in range(3):
+            turn[i, j] = (0.0 + rel[i, 0] * ref_rot[j, 0]) + rel[i, 1] * ref_rot[j, 1] + rel[i, 2] * ref_rot[j, 2]
+    return math.sqrt(moved), rotation_angle_deg(turn)
+
+
 class _Episode:
     """The running simulation with phase-1's controllers; one `tick` = one 2 ms control step."""
 
@@ -219,6 +264,8 @@ class _Episode:
         mujoco.mj_getState(self.model, self.data, self._pre_step, self._spec)
         self.joint_ref = reading.hand_q.copy()
         self.joint_gains = (2.0, 0.05)
+        self._packed_command: tuple = ((), np.zeros((len(_CARRIED), 3)))
+        self._carry, self._drift = jit.compiled(_carried), jit.compiled(_drift)
 
     # -- sensing and kinematics (sensed state, the controllers' view) ----------------------
     def read(self) -> Reading:
@@ -244,6 +291,12 @@ class _Episode:
         r = self.reading
         return R.T @ (r.knife_pos - p), R.T @ r.knife_rot
 
+    def drift_in_palm(self, ref_pos: np.ndarray, ref_rot: np.ndarray) -> tuple[float, float]:
+        """How far [m] and by how much [deg] the knife moved in the palm frame from the pose
+        (`ref_pos`, `ref_rot`) that `knife_in_palm` gave (a check every tick: one kernel)."""
+        d, r = self.robot.data, self.reading
+        return self._drift(d.xpos[self.palm_id], d.xmat[self.palm_id], r.knife_pos, r.knife_rot, ref_pos, ref_rot)
+
     def pinch_line_knife(self) -> np.ndarray:
         """Unit thumb → index direction ℓ of the pinch command, in the knife frame."""
         c = self._cmd_palm
@@ -255,20 +308,30 @@ class _Episode:
     def pinch_command(self, target) -> FingerCommand:
         """The frozen pinch command carried rigidly with the palm's target pose (and twist): the
         fingertips follow where the arm is told to put the palm, not its sensed wobble."""
-        p, R = target.position, target.rotation
         c = self._cmd_palm
-        pts = [p + R @ c["thumb_point"], p + R @ c["index_point"]]
-        vel = [target.linear_velocity + cross3(target.angular_velocity, x - p) for x in pts]  # = np.cross
-        force = c["force"]
-        index_ff = R @ c["index_ff"]
+        push = 0.0
         gain = 1.0 if self.phase_now in self.settings.pushback_phases else self.pushback_fade
         if self.settings.index_pushback and gain > 0.0:
             # the index (position control) pushes back with the squeeze the thumb's pad feels
             # beyond the pivot's, as in phase 1's preload, instead of yielding on its spring
             felt = float(self.reading.tactile_normal_force[self.th_slot])
-            index_ff = index_ff - gain * (felt - self._f_pivot) * (R @ c["thumb_normal"])
-        return FingerCommand(pts[0], pts[1], R @ c["thumb_normal"], force, R @ c["thumb_ff"], index_ff,
-                             vel[0], vel[1])
+            push = gain * (felt - self._f_pivot)
+        out = np.empty((7, 3))  # thumb, index points | thumb normal | thumb ff | index ff | velocities
+        rot = target.rotation
+        if not (rot.dtype == np.float64 and rot.flags.c_contiguous):
+            rot = np.ascontiguousarray(rot, dtype=float)
+        self._carry(target.position, rot, target.linear_velocity, target.angular_velocity,
+                    self._palm_command(), push, out)
+        return FingerCommand(out[0], out[1], out[2], c["force"], out[3], out[4], out[5], out[6])
+
+    def _palm_command(self) -> np.ndarray:
+        """The palm-frame vectors of `_cmd_palm` as `_carried` reads them, packed again only
+        when one of them is replaced."""
+        c = self._cmd_palm
+        key = tuple(id(c[k]) for k in _CARRIED)
+        if self._packed_command[0] != key:
+            self._packed_command = (key, np.array([c[k] for k in _CARRIED], dtype=float))
+        return self._packed_command[1]
 
     def hand_torques(self, reading: Reading, target) -> np.ndarray:
         if self.hand_mode == "pinch":
@@ -502,9 +565,7 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
     palm_ref = ep.knife_in_palm()
 
     def held() -> str:
-        pos, rot = ep.knife_in_palm()
-        # a check every tick: the closed-form angle, not scipy's (≈ 70 µs a call; equal to rounding)
-        moved, turned = np.linalg.norm(pos - palm_ref[0]), rotation_angle_deg(rot @ palm_ref[1].T)
+        moved, turned = ep.drift_in_palm(*palm_ref)
         if moved > s.drop_m or turned > s.drop_deg:
             return f"the knife moved {1000 * moved:.0f} mm / {turned:.0f}° relative to the palm"
         return ""
