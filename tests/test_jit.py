@@ -24,15 +24,6 @@ def _pin_report():
     return module
 
 
-@pytest.fixture
-def kernels_on():
-    """The kernels on for the test, the process's previous choice restored after it."""
-    before = jit.enabled()
-    jit.enable(True)
-    yield
-    jit.enable(before)
-
-
 def _copy(args):
     return [np.array(a, copy=True, order="K") if isinstance(a, np.ndarray) else a for a in args]
 
@@ -219,13 +210,26 @@ def test_the_kernels_are_on_by_default_and_off_when_asked(monkeypatch):
         jit.enable(before)
 
 
-def test_the_disk_cache_key_follows_the_helpers_sources():
-    """numba checks only a kernel's own file; the key also hashes every helper's source."""
-    from knifegrip.control import arm_controller  # noqa: PLC0415
+def test_the_disk_cache_follows_a_helper_in_another_file(tmp_path, monkeypatch):
+    """numba checks only a kernel's own file; the key also hashes every helper's source, so an
+    edited helper in another module is compiled again, not loaded stale from the cache."""
+    import importlib  # noqa: PLC0415
+    import sys  # noqa: PLC0415
 
-    stamp = _kernels.compile_tree(arm_controller._arm_law).__knifegrip_stamp__
-    helper = _kernels.compile_tree(fo.gram_cols).__knifegrip_stamp__
-    assert stamp != helper and len(stamp) == 64
+    monkeypatch.syspath_prepend(str(tmp_path))
+    (tmp_path / "knifegrip_tmp_kernel.py").write_text(
+        "from knifegrip_tmp_helper import helper\n\n\ndef kernel(x):\n    return helper(x)\n")
+    results = []
+    for step in (1.0, 2.0):
+        (tmp_path / "knifegrip_tmp_helper.py").write_text(f"def helper(x):\n    return x + {step}\n")
+        for name in ("knifegrip_tmp_helper", "knifegrip_tmp_kernel"):
+            sys.modules.pop(name, None)
+        importlib.invalidate_caches()
+        module = importlib.import_module("knifegrip_tmp_kernel")
+        _kernels._trees.clear()  # a new process, as far as the in-memory table is concerned
+        results.append(_kernels.compile_tree(module.kernel)(1.0))
+    assert results == [2.0, 3.0]
+    assert list((tmp_path / "__pycache__").glob("knifegrip_tmp_kernel.kernel-*.nbi"))  # it was cached
 
 
 @pytest.mark.parametrize("cone", ["elliptic", "pyramidal"])
@@ -261,3 +265,22 @@ def test_the_contact_loops_read_mj_contact_force_on_either_cone(cone):
     assert np.allclose(got, expected, rtol=1e-12, atol=1e-12)
     reading = wire(scene).sensors.read(data)
     assert np.array_equal(reading.tactile_force, np.zeros_like(reading.tactile_force))  # the hand is away
+
+
+def test_a_singular_task_jacobian_leaves_the_law_to_the_least_squares_fallback():
+    """J_a J_a^T + λ² I not positive definite (λ = 0, a zero Jacobian): `_arm_law` says so in both
+    forms and sets no torque; the controller then uses lstsq and `_arm_torque`."""
+    from knifegrip.control import arm_controller as ac  # noqa: PLC0415
+
+    rng = np.random.default_rng(12)
+    nv, arm = 9, np.arange(6)
+    v3 = [rng.standard_normal(3) for _ in range(8)]
+    args = [v3[0], rng.standard_normal(9), v3[1], v3[2], v3[3], v3[4], v3[5], v3[6], np.zeros((6, nv)),
+            rng.standard_normal((6, nv)), rng.standard_normal(nv), np.ones((3, 6)), np.zeros(6), True, 0.002, 0.05,
+            0.0, arm, np.eye(nv), rng.standard_normal(nv), rng.standard_normal(nv), True, rng.standard_normal(9),
+            v3[7], rng.standard_normal(3), rng.standard_normal((6, nv)), np.zeros((ac._WORK_ROWS, 6)),
+            np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.full(6, np.nan)]
+    assert _same_result(ac._arm_law, args)
+    assert ac._arm_law(*_copy(args)) is False
+    tau = np.zeros(6)
+    assert _same_result(ac._arm_torque, [rng.standard_normal(6), arm, np.eye(nv), *args[19:27], tau])

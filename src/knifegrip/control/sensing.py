@@ -205,7 +205,8 @@ def contact_frame_forces(model: mujoco.MjModel, data: mujoco.MjData, elliptic: b
 def _read(qpos, qvel, sensor, adr, buf, geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums, force,
           normal, point) -> None:
     """A reading into `buf` (qpos | qvel | F/T force, torque | knife rotation, row-major | knife
-    angular velocity, world) and the tactile fields (`tactile_sums`). adr: F/T sensor addresses, knife qpos and dof addresses."""
+    angular velocity, world) and the tactile fields (`tactile_sums`); adr: the F/T sensors'
+    addresses, the knife's qpos and dof addresses."""
     nq, nv = qpos.shape[0], qvel.shape[0]
     for i in range(nq):
         buf[i] = qpos[i]
