@@ -3,11 +3,13 @@
     py-spy record --nonblocking -r 1000 -f raw -o /tmp/spy.txt -- python benchmarks/profile_components.py --run 3
     python benchmarks/profile_components.py /tmp/spy.txt
 
-Every sample inside `run_pivot` is attributed to the first component found on its stack
-(innermost frames first); planning and set-up (grasp plan, squeeze window, path planning,
-controller construction, wiring) are left out of the percentages. Samples in `run_pivot`'s own
-lines are split by line: the `mj_step` line is physics (native code has no Python frame), the
-rest is the runner's own bookkeeping (logging, phase logic, early-stop checks).
+Every sample inside `run_pivot` (phase 1) or phase 2's `_Episode.run_phase` is attributed to the
+first component found on its stack (innermost frames first); planning and set-up (grasp plan,
+squeeze window, path planning, controller construction, wiring, loading the compiled kernels) are
+left out of the percentages. Samples in the runners' own lines are split by line: the `mj_step`
+lines are physics (native code has no Python frame), the rest is the runners' own bookkeeping
+(logging, phase logic, early-stop checks). `--run N` runs the default episode of `knifegrip run`
+(phases 1 and 2); `--pivot` runs phase 1 alone (`run_pivot`), as rounds 1-3 did.
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ import sys
 
 PLANNING = ("plan_grasp", "squeeze_window", "plan_pivot", "ArmController.__init__", "PinchController.__init__",
             "wire ", "_fingertip_points", "_max_probe_motion", "mass_properties", "point_p0", "handle_end",
-            "ContactTruth.__init__", "EpisodeLog.__init__", "make_data")
+            "ContactTruth.__init__", "EpisodeLog.__init__", "make_data", "_Episode.__init__", "compile_tree",
+            "_compile_for_args")
 COMPONENTS = (  # (component, frame prefixes), checked in order
     ("sensing", ("Sensors.read",)),
     ("robot model update", ("RobotModel.update", "JointHold.joint_torques")),
@@ -30,23 +33,30 @@ COMPONENTS = (  # (component, frame prefixes), checked in order
     ("logging: truth forces", ("ContactTruth.forces",)),
     ("actuation", ("ActuatorMap.ctrl",)),
     ("logging: angles (scipy Rotation)", ("_pivot_angle", "_log_angles", "Rotation.")),
+    ("phase 2: palm targets", ("TurnAbout.__call__",)),
+    ("phase 2: pinch command, checks, wrap closer", ("_Episode.pinch_command", "_Episode.hand_torques",
+                                                    "_Episode.drift_in_palm", "_Episode.knife_point",
+                                                    "_Episode.palm_pose", "_Episode.board_gap", "WrapCloser.",
+                                                    "run_power_grasp.<locals>.")),
     ("logging: runner lines", ("EpisodeLog.commit",)),
 )
 
 
-def classify(stack: list[str], step_line: str, log_lines: tuple[int, int]) -> str | None:
-    inside = [i for i, f in enumerate(stack) if f.startswith("run_pivot ")]
+def classify(stack: list[str], step_line: str, log_lines: tuple[int, int], step2_line: str = "") -> str | None:
+    inside = [i for i, f in enumerate(stack) if f.startswith(("run_pivot ", "_Episode.run_phase "))]
     if not inside:
         return None
     frames = stack[inside[0]:]
-    if any(f.startswith(p) for f in frames for p in PLANNING):
+    if any(f.startswith(p) for f in frames for p in PLANNING) or any("numba" in f for f in frames):
         return "planning / set-up"
     for name, prefixes in COMPONENTS:
         if any(f.startswith(p) for f in frames[1:] for p in prefixes):
             return name
-    if len(frames) == 1 and frames[0].endswith(f":{step_line})"):
+    last = frames[-1]
+    if (len(frames) == 1 and last.endswith(f":{step_line})")) or (
+            step2_line and last.startswith("_Episode.tick ") and last.endswith(f":{step2_line})")):
         return "mj_step (physics)"
-    if log_lines[0] <= _line(frames[0]) <= log_lines[1]:
+    if frames[0].startswith("run_pivot ") and log_lines[0] <= _line(frames[0]) <= log_lines[1]:
         return "logging: runner lines"
     return "runner's own lines (phases, targets, checks)"
 
@@ -69,12 +79,23 @@ def _runner_lines() -> tuple[str, tuple[int, int]]:
     return str(at("mujoco.mj_step(model, data)")), (at("forces = truth.forces(data)"), at("log.commit(tick)"))
 
 
+def _phase2_step_line() -> str:
+    """The line of phase 2's `mj_step` in `_Episode.tick`."""
+    import inspect  # noqa: PLC0415
+
+    from knifegrip.sim import power_grasp_episode  # noqa: PLC0415
+
+    lines, start = inspect.getsourcelines(power_grasp_episode._Episode.tick)
+    return str(start + next(i for i, line in enumerate(lines) if "mujoco.mj_step(self.model, self.data)" in line))
+
+
 def report(path: str) -> None:
     counts: collections.Counter[str] = collections.Counter()
     step, log_lines = _runner_lines()
+    step2 = _phase2_step_line()
     for line in open(path):
         stack, n = line.rsplit(" ", 1)
-        name = classify(stack.split(";"), step, log_lines)
+        name = classify(stack.split(";"), step, log_lines, step2)
         if name:
             counts[name] += int(n)
     loop = sum(v for k, v in counts.items() if k != "planning / set-up")
@@ -89,9 +110,10 @@ def report(path: str) -> None:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("profile", nargs="?", help="py-spy raw output to summarise")
-    p.add_argument("--run", type=int, default=0, metavar="N", help="run N default chef episodes (to be profiled)")
+    p.add_argument("--run", type=int, default=0, metavar="N", help="run N default episodes (to be profiled)")
+    p.add_argument("--pivot", action="store_true", help="phase 1 alone (run_pivot of the default chef)")
     args = p.parse_args()
-    if args.run:
+    if args.run and args.pivot:
         from knifegrip.geometry import resolve_knife  # noqa: PLC0415
         from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: PLC0415
         from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: PLC0415
@@ -99,6 +121,12 @@ def main() -> int:
         scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
         for _ in range(args.run):
             run_pivot(scene, PivotSettings())
+    elif args.run:
+        from knifegrip import bench  # noqa: PLC0415
+        from knifegrip.episode import run_scenario  # noqa: PLC0415
+
+        for _ in range(args.run):
+            run_scenario(bench.scenario(), out=None)
     if args.profile:
         report(args.profile)
     return 0
