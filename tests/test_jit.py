@@ -114,73 +114,74 @@ def test_the_compiled_force_solve_is_the_python_solve():
         assert got.tobytes() == np.array(expected).tobytes()
 
 
-class _Recorder:
+class _Checker:
     """Stands in for `jit.compiled` in an episode: runs the kernel, and on every `every`-th call of
-    each kernel keeps a copy of the arguments it was given."""
+    each kernel first compares it with its source on copies of the arguments, as they are and with
+    random floats (then, not later: kernels that take a MuJoCo model's and data's addresses must
+    run while those live)."""
 
     def __init__(self, real, every: int) -> None:
         self._real, self._every = real, every
-        self.calls: dict = {}
+        self.results: dict[str, list[tuple[bool, bool]]] = {}
         self._wrapped: dict = {}
+        self._rng = np.random.default_rng(11)
 
     def __call__(self, fn):
         if fn not in self._wrapped:
             kernel, count = self._real(fn), [0]
-            self.calls[fn] = []
+            results = self.results.setdefault(fn.__name__, [])
 
-            def recording(*args):
+            def checking(*args):
                 if count[0] % self._every == 0:
-                    self.calls[fn].append(_copy(args))
+                    results.append((self._same(fn, args), self._same(fn, _randomised(args, self._rng))))
                 count[0] += 1
                 return kernel(*args)
 
-            self._wrapped[fn] = recording
+            self._wrapped[fn] = checking
         return self._wrapped[fn]
+
+    @staticmethod
+    def _same(fn, args) -> bool:
+        if fn is cf._solve:  # the Python solve writes into a list
+            out = [0.0] * cf._N_OUT
+            got = np.zeros(cf._N_OUT)
+            ok = fn(args[0].tolist(), out) == _kernels.compile_tree(fn)(args[0].copy(), got)
+            return ok and got.tobytes() == np.array(out).tobytes()
+        return _same_result(fn, args)
 
 
 @pytest.fixture(scope="module")
-def recorded():
-    """The arguments of every kernel on every 40th of its calls in the default episode of
-    `knifegrip run` (phase 1 and phase 2)."""
+def checked():
+    """Every kernel checked on every 40th of its calls in the default episode of `knifegrip run`
+    (phase 1 and phase 2)."""
     from knifegrip import bench  # noqa: PLC0415
     from knifegrip.episode import run_scenario  # noqa: PLC0415
 
     before, real = jit.enabled(), jit.compiled
     jit.enable(True)
-    recorder = _Recorder(real, 40)
-    jit.compiled = recorder
+    checker = _Checker(real, 40)
+    jit.compiled = checker
     try:
         run_scenario(bench.scenario(), out=None)
     finally:
         jit.compiled = real
         jit.enable(before)
-    return recorder.calls
+    return checker.results
 
 
-def _names(calls) -> set[str]:
-    return {fn.__name__ for fn in calls}
+KERNELS = ("_read", "evaluate_sensed_state", "_arm_tick", "_pinch_tick", "_motor_ctrl", "_group_sums",
+           "_solve", "_turn_about", "_carried", "_drift")
 
 
-def test_every_kernel_of_the_loop_ran(recorded):
-    assert set(KERNELS) <= _names(recorded)
-
-
-KERNELS = ("_read", "_arm_law", "_tip_points", "_pinch_law", "_motor_ctrl", "_group_sums", "_solve", "_turn_about",
-           "_carried", "_drift")
+def test_every_kernel_of_the_loop_ran(checked):
+    assert set(KERNELS) <= set(checked)
 
 
 @pytest.mark.parametrize("name", KERNELS)
-def test_each_kernel_is_its_source_on_an_episodes_ticks_and_on_random_inputs(recorded, name):
-    rng = np.random.default_rng(11)
-    (fn, calls), = [(f, c) for f, c in recorded.items() if f.__name__ == name]
-    assert calls
-    for args in calls:
-        if name == "_solve":  # the Python solve writes into a list
-            out = [0.0] * cf._N_OUT
-            assert fn(args[0].tolist(), out) == _kernels.compile_tree(fn)(args[0], args[1])
-            continue
-        assert _same_result(fn, args), name
-        assert _same_result(fn, _randomised(args, rng)), name
+def test_each_kernel_is_its_source_on_an_episodes_ticks_and_on_random_inputs(checked, name):
+    results = checked[name]
+    assert results and all(as_is for as_is, _ in results), name
+    assert all(randomised for _, randomised in results), name
 
 
 def test_an_interpreted_episode_is_the_compiled_one_bit_for_bit():

@@ -54,7 +54,8 @@ import mujoco
 import numpy as np
 
 from knifegrip import jit
-from knifegrip.control.robot_model import load_sensed_state
+from knifegrip.control.mujoco_c import mj_fullM, mj_jac, mj_jacDot, mj_jacSite, mju_mat2Quat, mju_subQuat
+from knifegrip.control.robot_model import evaluate_sensed_state, load_sensed_state
 from knifegrip.control.sensing import Reading, SensorLayout
 from knifegrip.errors import ParameterError
 from knifegrip.geometry.fixed_order import cholesky_solve, gram_cols, mat3_vec, matvec, matvec_t_cols
@@ -230,12 +231,9 @@ class ArmController:
         self._ki = np.asarray(config.ki, dtype=float)
         # work arrays, allocated once
         self._mass = np.zeros((nv, nv))
-        self._jac = np.zeros((6, nv))
-        self._jac_dot = np.zeros((6, nv))
-        self._jac_s = np.zeros((6, nv))
-        self._quat = np.zeros(4)
-        self._quat_d = np.zeros(4)
-        self._rotvec = np.zeros(3)
+        self._jacs = np.zeros((3, 6, nv))  # the frame's J, its Jdot, the F/T site's J
+        self._jac, self._jac_dot, self._jac_s = self._jacs
+        self._quats = np.zeros((3, 4))  # the frame's, the target's, and (3 entries) the rotation vector
         self._error = np.zeros(6)
         self._error_dot = np.zeros(6)
         self._integral = np.zeros(6)
@@ -245,7 +243,11 @@ class ArmController:
         self._gains = np.array((self._kp, self._kd, self._ki))  # rows K_p, K_d, K_i
         self._limit = float(config.integral_limit)
         self._last_time: float | None = None
-        self._law, self._torque = jit.compiled(_arm_law), jit.compiled(_arm_torque)
+        self._tick, self._torque = jit.compiled(_arm_tick), jit.compiled(_arm_torque)
+        d = self._data
+        ints = np.array((self._frame, self._frame_body, self._ft_site, is_body, config.load == "sensor"), dtype=np.int64)
+        self._private = (m._address, d._address, ints, d.qpos, d.qvel, d.xpos, d.xmat, d.site_xpos, d.site_xmat,
+                         d.qfrc_bias, d.qfrc_passive, layout.addresses)
 
     @property
     def pose_error(self) -> np.ndarray:
@@ -284,39 +286,27 @@ class ArmController:
 
     def joint_torques(self, reading: Reading, target: PoseTarget) -> np.ndarray:
         """tau_a for the six arm joints [N m] (before actuator limits), eq. (6) inverted."""
-        # MuJoCo evaluates the private model (pipeline, quaternions, Jacobians, M); all the
-        # arithmetic is one call of `_arm_law` (compiled, knifegrip.jit), products in a fixed order.
-        m, d = self._model, self._data
-        load_sensed_state(m, d, self._layout, reading)
-        f = self._frame
-        pos, rot9 = (d.xpos[f], d.xmat[f]) if self._is_body else (d.site_xpos[f], d.site_xmat[f])
-        mujoco.mju_mat2Quat(self._quat, rot9)
+        # One call of `_arm_tick` (compiled, knifegrip.jit): the sensed state into the private
+        # model, MuJoCo's pipeline, quaternions, Jacobians and M (its C functions, by address),
+        # then the law, its products in a fixed order.
         rot_d = target.rotation
         if not (rot_d.dtype == np.float64 and rot_d.flags.c_contiguous):
             rot_d = np.ascontiguousarray(rot_d, dtype=float)
-        mujoco.mju_mat2Quat(self._quat_d, rot_d.reshape(-1))
-        mujoco.mju_subQuat(self._rotvec, self._quat_d, self._quat)  # frame axes: R_d = R exp(r)
-        jac, jac_dot = self._jac, self._jac_dot
-        mujoco.mj_jac(m, d, jac[:3], jac[3:], pos, self._frame_body)
-        mujoco.mj_jacDot(m, d, jac_dot[:3], jac_dot[3:], pos, self._frame_body)
-        mujoco.mj_fullM(m, d, self._mass)
-        sensor = self.config.load == "sensor"
-        if sensor:
-            jac_s = self._jac_s
-            mujoco.mj_jacSite(m, d, jac_s[:3], jac_s[3:], self._ft_site)
         integrate = self._last_time is not None
         dt = reading.time - self._last_time if integrate else 0.0
         self._last_time = reading.time
         tau = np.empty(6)
-        if not self._law(pos, rot9, self._rotvec, target.position, target.linear_velocity, target.angular_velocity,
-                         target.linear_acceleration, target.angular_acceleration, jac, jac_dot, d.qvel, self._gains,
-                         self._integral, integrate, dt, self._limit, self._reg, self._arm, self._mass, d.qfrc_bias,
-                         d.qfrc_passive, sensor, d.site_xmat[self._ft_site], reading.ft_force, reading.ft_torque,
-                         self._jac_s, self._work, self._gram, self._error, self._error_dot, tau):
+        if not self._tick(*self._private, reading.arm_q, reading.arm_qd, reading.hand_q, reading.hand_qd,
+                          reading.ft_force, reading.ft_torque, rot_d.reshape(9), target.position,
+                          target.linear_velocity, target.angular_velocity, target.linear_acceleration,
+                          target.angular_acceleration, self._jacs, self._mass, self._quats, self._gains,
+                          self._integral, integrate, dt, self._limit, self._reg, self._work, self._gram, self._error,
+                          self._error_dot, tau):
             # singular with pinv_damping = 0: the Moore-Penrose solution, then the same torques
-            qacc = np.linalg.lstsq(jac[:, self._arm], self._work[0], rcond=None)[0]
-            self._torque(qacc, self._arm, self._mass, d.qfrc_bias, d.qfrc_passive, sensor, d.site_xmat[self._ft_site],
-                         reading.ft_force, reading.ft_torque, self._jac_s, self._work, tau)
+            d = self._data
+            qacc = np.linalg.lstsq(self._jac[:, self._arm], self._work[0], rcond=None)[0]
+            self._torque(qacc, self._arm, self._mass, d.qfrc_bias, d.qfrc_passive, self.config.load == "sensor",
+                         d.site_xmat[self._ft_site], reading.ft_force, reading.ft_torque, self._jac_s, self._work, tau)
         return tau
 
     def _load(self, reading: Reading) -> None:
@@ -331,6 +321,34 @@ class ArmController:
 
 _WORK_ROWS = 6
 """Rows of `_arm_law`'s scratch: alpha, task, qacc, wrench, twist, Jdot qdot."""
+
+
+def _arm_tick(m, d, ints, qpos, qvel, xpos, xmat, site_xpos, site_xmat, bias, passive, addresses, arm_q, arm_qd,
+              hand_q, hand_qd, ft_force, ft_torque, rot_d9, p_d, v_d, w_d, a_d, wd_d, jacs, mass, quats, gains,
+              integral, integrate, dt, limit, reg, work, gram, error, error_dot, tau) -> bool:
+    """One tick of `ArmController.joint_torques` on the private model's and data's addresses (m,
+    d) and views: the sensed state loaded and evaluated, the frame's pose (ints: frame, its
+    body, the F/T site, frame is a body, load is "sensor"), the rotation vector of R_d R^T in
+    the frame's axes (MuJoCo's quaternion helpers), J, Jdot, M, J_s, then `_arm_law`."""
+    evaluate_sensed_state(m, d, qpos, qvel, addresses, arm_q, arm_qd, hand_q, hand_qd, True, bias)
+    f, body, site, sensor = ints[0], ints[1], ints[2], ints[4] != 0
+    if ints[3] != 0:
+        pos, rot9 = xpos[f], xmat[f]
+    else:
+        pos, rot9 = site_xpos[f], site_xmat[f]
+    mju_mat2Quat(quats[0], rot9)
+    mju_mat2Quat(quats[1], rot_d9)
+    rotvec = quats[2, 0:3]
+    mju_subQuat(rotvec, quats[1], quats[0])  # frame axes: R_d = R exp(r)
+    mj_jac(m, d, jacs[0, 0:3], jacs[0, 3:6], pos, body)
+    mj_jacDot(m, d, jacs[1, 0:3], jacs[1, 3:6], pos, body)
+    mj_fullM(m, d, mass)
+    if sensor:
+        mj_jacSite(m, d, jacs[2, 0:3], jacs[2, 3:6], site)
+    na = arm_q.shape[0]
+    return _arm_law(pos, rot9, rotvec, p_d, v_d, w_d, a_d, wd_d, jacs[0], jacs[1], qvel, gains, integral, integrate,
+                    dt, limit, reg, addresses[na:2 * na], mass, bias, passive, sensor, site_xmat[site], ft_force,
+                    ft_torque, jacs[2], work, gram, error, error_dot, tau)
 
 
 def _arm_law(pos, rot9, rotvec, p_d, v_d, w_d, a_d, wd_d, jac, jac_dot, qvel, gains, integral, integrate, dt,

@@ -27,10 +27,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 
 from knifegrip import jit
+from knifegrip.control.mujoco_c import mj_jac
 from knifegrip.control.robot_model import RobotModel
 from knifegrip.control.sensing import Reading
 from knifegrip.geometry.fixed_order import mat3_vec, matvec
@@ -137,7 +137,9 @@ class PinchController:
         self._state = np.zeros(_STATE)  # ∫e dt of thumb and index [m s], ∫(F_d - F) dt [N s]
         self._work = np.zeros((4, 3))
         self._packed: tuple[FingerGains | None, np.ndarray] = (None, np.zeros(_GAINS))
-        self._tip_points, self._law = jit.compiled(_tip_points), jit.compiled(_pinch_law)
+        self._tick = jit.compiled(_pinch_tick)
+        d = robot.data
+        self._private = (robot.model._address, d._address, d.xpos, d.xmat, d.qvel, d.qfrc_bias)
         self.last_points: tuple[np.ndarray, np.ndarray] = (np.zeros(3), np.zeros(3))
         self.last_thumb_force = 0.0
 
@@ -147,27 +149,24 @@ class PinchController:
 
     def joint_torques(self, reading: Reading, command: FingerCommand, *, robot_updated: bool = False) -> np.ndarray:
         """Hand joint torques (all hand joints, followers included) for one tick."""
-        # MuJoCo gives the fingertips' Jacobians; the law is one call of `_pinch_law`
-        # (compiled, knifegrip.jit), products in a fixed order.
+        # One call of `_pinch_tick` (compiled, knifegrip.jit): the fingertips' points and
+        # Jacobians (MuJoCo's mj_jac, by address), then the law, products in a fixed order.
         robot = self._robot
         if not robot_updated:
             robot.update(reading)
         dt = 0.0 if self._last_time is None else reading.time - self._last_time
         self._last_time = reading.time
-        data = robot.data
-        points, jacs = self._points, self._jacs
-        self._tip_points(data.xpos, data.xmat, self._tips, self._local, points)
-        for k in range(2):  # only the finger's own joints push on its tip (the law reads its columns)
-            mujoco.mj_jac(robot.model, data, jacs[k], None, points[k], int(self._tips[k]))
+        points = self._points
         measured = float(reading.tactile_normal_force[self.thumb.tactile_slot])
         self.last_thumb_force = measured
         force = command.thumb_force
         tau = np.empty(self._n_hand)
-        self._law(jacs, data.qvel, data.qfrc_bias, self._hand_dof, self._hold_kp, self._hold_kd, self.hold_ref,
-                  reading.hand_q, reading.hand_qd, points, command.thumb_point, command.index_point,
-                  command.thumb_velocity, command.index_velocity, command.thumb_feedforward, command.index_feedforward,
-                  command.thumb_normal, force is not None, 0.0 if force is None else float(force), measured,
-                  self._gain_array(), self._state, dt, *self._columns, *self._dofs, self._work, tau)
+        self._tick(*self._private, self._tips, self._local, points, self._jacs, self._hand_dof, self._hold_kp,
+                   self._hold_kd, self.hold_ref, reading.hand_q, reading.hand_qd, command.thumb_point,
+                   command.index_point, command.thumb_velocity, command.index_velocity, command.thumb_feedforward,
+                   command.index_feedforward, command.thumb_normal, force is not None,
+                   0.0 if force is None else float(force), measured, self._gain_array(), self._state, dt,
+                   *self._columns, *self._dofs, self._work, tau)
         self.last_points = (points[0].copy(), points[1].copy())
         return tau
 
@@ -182,6 +181,19 @@ class PinchController:
 
 _STATE = 7
 _GAINS = 8
+
+
+def _pinch_tick(m, d, xpos, xmat, qvel, bias, tips, local, points, jacs, hand_dof, hold_kp, hold_kd, hold_ref,
+                hand_q, hand_qd, p1_d, p2_d, v1_d, v2_d, f1_d, f2_d, n, force_control, force_d, measured, gains,
+                state, dt, th_cols, ff_cols, th_dofs, ff_dofs, work, tau) -> None:
+    """One tick of `PinchController.joint_torques` on the robot model's addresses (m, d) and
+    views: the fingertips' points, their translational Jacobians (mj_jac), then `_pinch_law`."""
+    _tip_points(xpos, xmat, tips, local, points)
+    for k in range(2):  # only the finger's own joints push on its tip (the law reads its columns)
+        mj_jac(m, d, jacs[k], None, points[k], tips[k])
+    _pinch_law(jacs, qvel, bias, hand_dof, hold_kp, hold_kd, hold_ref, hand_q, hand_qd, points, p1_d, p2_d, v1_d,
+               v2_d, f1_d, f2_d, n, force_control, force_d, measured, gains, state, dt, th_cols, ff_cols, th_dofs,
+               ff_dofs, work, tau)
 
 
 def _tip_points(xpos, xmat, bodies, local, points) -> None:

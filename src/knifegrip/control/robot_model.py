@@ -17,6 +17,8 @@ import copy
 import mujoco
 import numpy as np
 
+from knifegrip import jit
+from knifegrip.control.mujoco_c import mj_comPos, mj_comVel, mj_crb, mj_kinematics, mj_passive, mj_rne
 from knifegrip.control.sensing import Reading, SensorLayout
 
 
@@ -30,6 +32,10 @@ class RobotModel:
         self.nv = self.model.nv
         self._mass = np.zeros((self.nv, self.nv))
         self._inertia_stale = True
+        d = self.data
+        self._private = (self.model._address, d._address, d.qpos, d.qvel, layout.addresses)
+        self._bias = d.qfrc_bias
+        self._evaluate = jit.compiled(evaluate_sensed_state)
 
     @property
     def layout(self) -> SensorLayout:
@@ -39,7 +45,8 @@ class RobotModel:
         """Load the sensed joint state and evaluate kinematics and bias forces (M on demand)."""
         # the composite inertia (mj_crb) only when `mass_matrix` asks: the pinch and phase 2
         # read bias and Jacobians only, and nothing else depends on it
-        load_sensed_state(self.model, self.data, self._layout, reading, inertia=False)
+        self._evaluate(*self._private, reading.arm_q, reading.arm_qd, reading.hand_q, reading.hand_qd, False,
+                       self._bias)
         self._inertia_stale = True
 
     def mass_matrix(self) -> np.ndarray:
@@ -80,19 +87,29 @@ def load_sensed_state(
     """Write the sensed joint state into a controller's PRIVATE data and run the position and
     velocity stages (kinematics, Jacobians, M unless `inertia` is False, bias). Never pass the
     simulation's data."""
-    ix = layout.index
-    qpos, qvel = data.qpos, data.qvel
-    qpos[ix.arm_qpos] = reading.arm_q
-    qpos[ix.hand_qpos] = reading.hand_q
-    qvel[ix.arm_dof] = reading.arm_qd
-    qvel[ix.hand_dof] = reading.hand_qd
-    mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
+    jit.compiled(evaluate_sensed_state)(model._address, data._address, data.qpos, data.qvel, layout.addresses,
+                                        reading.arm_q, reading.arm_qd, reading.hand_q, reading.hand_qd, inertia,
+                                        data.qfrc_bias)
+
+
+def evaluate_sensed_state(m, d, qpos, qvel, addresses, arm_q, arm_qd, hand_q, hand_qd, inertia, bias) -> None:
+    """`load_sensed_state` on the private model's and data's addresses (m, d) and its qpos, qvel
+    and qfrc_bias (`bias`); `addresses`: arm qpos | arm dofs | hand qpos | hand dofs (the
+    layout's `addresses`). MuJoCo's pipeline stages through `knifegrip.control.mujoco_c`."""
+    na, nh = arm_q.shape[0], hand_q.shape[0]
+    for k in range(na):
+        qpos[addresses[k]] = arm_q[k]
+        qvel[addresses[na + k]] = arm_qd[k]
+    for k in range(nh):
+        qpos[addresses[2 * na + k]] = hand_q[k]
+        qvel[addresses[2 * na + nh + k]] = hand_qd[k]
+    mj_kinematics(m, d)
+    mj_comPos(m, d)
     if inertia:
-        mujoco.mj_crb(model, data)
-    mujoco.mj_comVel(model, data)
-    mujoco.mj_passive(model, data)
-    mujoco.mj_rne(model, data, 0, data.qfrc_bias)
+        mj_crb(m, d)
+    mj_comVel(m, d)
+    mj_passive(m, d)
+    mj_rne(m, d, 0, bias)
 
 
 def _controller_copy(model: mujoco.MjModel) -> mujoco.MjModel:

@@ -79,6 +79,11 @@ class SensorLayout:
         )
 
     @cached_property
+    def addresses(self) -> np.ndarray:
+        """arm_qpos | arm_dof | hand_qpos | hand_dof in one int array (for the kernels)."""
+        return np.concatenate([self.arm_qpos, self.arm_dof, self.hand_qpos, self.hand_dof]).astype(np.int64)
+
+    @cached_property
     def index(self) -> JointIndex:
         """The joint addresses for indexing in the loop (same elements as the arrays)."""
         return JointIndex(*(as_slice(a) for a in (self.arm_qpos, self.arm_dof, self.hand_qpos, self.hand_dof)))
