@@ -170,7 +170,7 @@ def checked():
 
 
 KERNELS = ("_read", "evaluate_sensed_state", "_arm_tick", "_pinch_tick", "_motor_ctrl", "_group_sums",
-           "_solve", "_turn_about", "_carried", "_drift")
+           "_solve", "_turn_about", "_carried", "_drift", "_tip", "_log_row")
 
 
 def test_every_kernel_of_the_loop_ran(checked):

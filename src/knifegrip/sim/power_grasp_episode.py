@@ -200,6 +200,33 @@ def _drift(palm_pos, palm_rot9, knife_pos, knife_rot, ref_pos, ref_rot) -> tuple
     return math.sqrt(moved), rotation_angle_deg(turn)
 
 
+def _tip(knife_pos, knife_rot, point_k, out) -> None:
+    """out = x + K point_k: the knife's point in the world (K row by row, a fixed order)."""
+    for i in range(3):
+        out[i] = knife_pos[i] + ((0.0 + knife_rot[i, 0] * point_k[0]) + knife_rot[i, 1] * point_k[1]
+                                 + knife_rot[i, 2] * point_k[2])
+
+
+def _log_row(k, knife_pos, knife_rot, palm_pos, palm_rot9, point_k, tactile, th_slot, sat, log_knife_pos,
+             log_knife_rot, log_palm_pos, log_palm_rot, log_tip, log_link_force, log_thumb_normal, log_saturated):
+    """Row k of the phase-2 log: the sensed knife pose and point, the palm's pose (the robot
+    model's), the links' tactile normal forces, the thumb's, whether a motor saturated."""
+    for i in range(3):
+        log_knife_pos[k, i] = knife_pos[i]
+        log_palm_pos[k, i] = palm_pos[i]
+        for j in range(3):
+            log_knife_rot[k, i, j] = knife_rot[i, j]
+            log_palm_rot[k, i, j] = palm_rot9[3 * i + j]
+    _tip(knife_pos, knife_rot, point_k, log_tip[k])
+    for i in range(tactile.shape[0]):
+        log_link_force[k, i] = tactile[i]
+    log_thumb_normal[k] = tactile[th_slot]
+    saturated = False
+    for i in range(sat.shape[0]):
+        saturated = saturated or sat[i]
+    log_saturated[k] = saturated
+
+
 class _Episode:
     """The running simulation with phase-1's controllers; one `tick` = one 2 ms control step."""
 
@@ -266,6 +293,7 @@ class _Episode:
         self.joint_gains = (2.0, 0.05)
         self._packed_command: tuple = ((), np.zeros((len(_CARRIED), 3)))
         self._carry, self._drift = jit.compiled(_carried), jit.compiled(_drift)
+        self._tip, self._log_row = jit.compiled(_tip), jit.compiled(_log_row)
 
     # -- sensing and kinematics (sensed state, the controllers' view) ----------------------
     def read(self) -> Reading:
@@ -279,7 +307,10 @@ class _Episode:
         return d.xpos[self.palm_id].copy(), d.xmat[self.palm_id].reshape(3, 3).copy()
 
     def knife_point(self, reading: Reading) -> np.ndarray:
-        return reading.knife_pos + reading.knife_rot @ self.point_k
+        """The knife's point (world) as the log's `tip` has it."""
+        out = np.empty(3)
+        self._tip(reading.knife_pos, reading.knife_rot, self.point_k, out)
+        return out
 
     def xi(self) -> float:
         """Angle of p_h − p0 to the board [rad] (p_h: palm centre of mass)."""
@@ -361,13 +392,11 @@ class _Episode:
             log.grow(len(log.t))
         log.t[k] = reading.time
         log.phase[k] = PHASES2.index(phase)
-        log.knife_pos[k], log.knife_rot[k] = reading.knife_pos, reading.knife_rot
-        log.palm_pos[k], log.palm_rot[k] = self.palm_pose()
-        log.tip[k] = self.knife_point(reading)
-        log.link_force[k] = reading.tactile_normal_force
+        d = self.robot.data
+        self._log_row(k, reading.knife_pos, reading.knife_rot, d.xpos[self.palm_id], d.xmat[self.palm_id], self.point_k,
+                      reading.tactile_normal_force, self.th_slot, sat, log.knife_pos, log.knife_rot, log.palm_pos,
+                      log.palm_rot, log.tip, log.link_force, log.thumb_normal, log.saturated)
         log.board_gap[k] = self.board_gap()
-        log.thumb_normal[k] = reading.tactile_normal_force[self.th_slot]
-        log.saturated[k] = np.count_nonzero(sat) > 0  # = sat.any(), without its Python layer
         log.n = k + 1
         if self.observer is not None:
             self.observer(self.data, phase, log, k)
