@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from knifegrip.control.finger_controller import _across, _error_and_integral
+from knifegrip.control.finger_controller import _clipped
 from knifegrip.control.sensing import as_slice
 from knifegrip.geometry.vec3 import cross3
 
@@ -14,22 +14,28 @@ def test_cross3_equals_numpy_cross_bit_for_bit():
         assert np.array_equal(cross3(a, b), np.cross(a, b))
 
 
-def test_across_and_integral_equal_their_numpy_forms_bit_for_bit():
+def test_the_fingertip_integral_clip_is_numpys_clip():
     rng = np.random.default_rng(4)
-    for _ in range(2000):
-        n = rng.normal(size=3)
-        n /= np.linalg.norm(n)
-        assert np.array_equal(_across(n), np.eye(3) - np.outer(n, n))
-        target, point = rng.normal(size=3) * 1e-2, rng.normal(size=3) * 1e-2
-        integral, dt = rng.normal(size=3) * 1e-4, 0.002
-        e, clipped = _error_and_integral(target, point, integral.tolist(), dt, 1e-4)
-        assert np.array_equal(e, target - point)
-        assert np.array_equal(clipped, np.clip(integral + (target - point) * dt, -1e-4, 1e-4))
-    _, kept = _error_and_integral(np.array([np.nan, 0.0, 1.0]), np.zeros(3), [0.0, 0.0, 0.0], dt, 1e-4)
-    assert np.isnan(kept[0]) and kept[1:] == [0.0, 1e-4]
+    for v in [*(rng.normal(size=2000) * 1e-4).tolist(), np.inf, -np.inf, 0.0, -0.0]:
+        assert _clipped(v, 1e-4) == np.clip(v, -1e-4, 1e-4)
+    assert np.isnan(_clipped(np.nan, 1e-4))
 
 
 def test_as_slice_only_for_runs():
     assert as_slice(np.array([3, 4, 5])) == slice(3, 6)
     gaps = as_slice(np.array([3, 5]))
     assert isinstance(gaps, np.ndarray) and gaps.tolist() == [3, 5]
+
+
+def test_rotation_angle_is_the_rotation_vectors_norm():
+    from scipy.spatial.transform import Rotation  # noqa: PLC0415
+
+    from knifegrip.geometry.fixed_order import rotation_angle_deg  # noqa: PLC0415
+
+    rng = np.random.default_rng(9)
+    for scale in (1e-7, 1e-3, 1.0, 3.14):
+        for v in rng.normal(size=(300, 3)):
+            v = v / np.linalg.norm(v) * min(scale * rng.uniform(0.5, 1.0), np.pi - 1e-6)
+            R = Rotation.from_rotvec(v).as_matrix()
+            expected = np.degrees(np.linalg.norm(Rotation.from_matrix(R).as_rotvec()))
+            assert abs(rotation_angle_deg(R) - expected) <= 1e-9 * max(1.0, expected)
