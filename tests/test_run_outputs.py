@@ -152,3 +152,11 @@ def test_phases_pivot_reports_phase_2_metrics_as_null() -> None:
     report = run_scenario(override(Scenario(), SHORT))
     assert "phase2" not in report and all(report["metrics"][k] is None for k in PHASE2_METRICS)
     assert "wrap" not in [p["name"] for p in report["phases"]]
+
+
+def test_the_report_names_the_hand_motor_that_bounds_the_squeeze() -> None:
+    report = run_scenario(override(Scenario(knife="cleaver"), SHORT))
+    window, strength = report["squeeze_window"], report["squeeze_window"]["hand_strength"]
+    assert strength["finger"] == "index" and strength["motor"] == "rh_FFJ2"
+    assert window["upper_limit"] == "strength" and window["f_max_N"] == strength["f_max_N"]
+    assert report["metrics"]["squeeze_window_N"][1] == strength["f_max_N"]
