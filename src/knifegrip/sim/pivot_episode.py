@@ -383,7 +383,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             arm_tau, hand_tau = tracker.torques(reading)
             if t >= phase_start + timing.descend - 1e-9:
                 tracker = _JointTracker(wiring, plan.pregrasp.arm_q(), plan.grasp.arm_q(), plan.pregrasp.hand_q(), plan.grasp.hand_q(), t, timing.close)
-                thumb, index = _fingertip_points(scene, wiring, plan.grasp)
+                # thumb, index: the fingertip points of the grasp posture, found at settle
                 pinch_ctrl = PinchController(robot, thumb, index, hold_ref=plan.grasp.hand_q(), gains=settings.finger_gains)
                 begin("close", t)
         elif name in ("close", "preload"):
