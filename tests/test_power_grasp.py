@@ -196,20 +196,26 @@ def test_the_time_series_holds_phase_two_after_phase_one(chef_phase2, tmp_path):
     assert contact_timeline(ts) is not None
 
 
-def test_a_release_that_holds_is_reported_and_undone_onto_the_fallback():
-    # Sweep run 73 of sweeps/paper_ranges_all.toml (bread): with thumb and index open, palm-side
-    # fingers 3-5 keep the knife, but reorient and enclose (III-C, t5 -> t6) do not exist yet, so
-    # the episode says so and carries on from the caged state on the fallback, holding the knife.
-    # Judged only by the knife's hold in the palm (release_still_m=None): since session 6's phase 1
-    # the knife there also slides 5.0 mm on the board as thumb and index open, just past the default
-    # 5 mm stillness bound of issue 4.
+def test_a_release_that_holds_goes_on_to_reorient_and_is_undone_when_that_loses_the_knife():
+    # Sweep run 73 of sweeps/paper_ranges_all.toml (bread): with thumb and index open, the middle
+    # fingertip and the open thumb keep the knife against the board, so the release holds and the
+    # paper's reorient (III-C) starts; the handle lies ~100 mm from the palm, nothing encloses it,
+    # and the turning palm leaves it. The episode undoes the attempt and carries on from the caged
+    # state on the fallback, holding the knife. Judged only by the knife's hold in the palm
+    # (release_still_m=None): since session 6's phase 1 the knife there also slides 5.0 mm on the
+    # board as thumb and index open, just past the default 5 mm stillness bound of issue 4.
     scenario = Scenario(knife="bread", mu=1.8587512298120872, mu_board=0.09038963935874961, eta=0.009393520975919273,
                         knife_yaw_deg=-4.943756504884744, knife_offset_m=(-0.0017443166603832334, 0.015667416158676655))
     scene = compile_scene(scenario.scene_config())
     pivot = run_pivot(scene, scenario.pivot_settings())
     assert pivot.success, pivot.reason
     run = run_power_grasp(scene, pivot, GraspSettings(release_still_m=None), stop_after="grasp")
-    release = next(p for p in run.phases if p.name == "release")
-    assert run.release_attempt["held"] and "not implemented" in release.reason
-    assert "restored the caged state" in release.reason
+    names = [p.name for p in run.phases]
+    assert names[names.index("release") + 1] == "reorient"
+    reorient = next(p for p in run.phases if p.name == "reorient")
+    assert run.release_attempt["held"] and not reorient.success
+    assert "no hand link has touched the knife" in reorient.reason and "restored the caged state" in reorient.reason
+    assert not run.release_attempt["power"]["formed"]
     assert run.success and run.grasp_type == "fallback pinch-wrap"
+    # the fallback starts from the caged state: the knife is back in the pinch
+    assert {"rh_C_thdistal", "rh_C_ffdistal"} <= set(run.metrics["power_grasp_links"])

@@ -2,6 +2,7 @@
 
 import json
 import tomllib
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -13,6 +14,7 @@ from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.scenario import Scenario, load_scenario, override, scenario_from_mapping, scenario_to_toml
 from knifegrip.sim.contact import ContactSettings
 from knifegrip.sim.pivot_episode import PivotSettings
+from knifegrip.sim.power_grasp_episode import GraspSettings
 
 KNIFE_FILE = Path(__file__).parent / "data" / "knives" / "my-chef.toml"
 
@@ -22,6 +24,7 @@ CHANGED = {
     "arm.kp": [900.0, 900.0, 900.0, 1100.0, 1100.0, 1100.0], "arm.load": "model", "fingers.force_ki": 15.0,
     "pivot.behind_heel_fraction": 0.35, "pivot.phi_deg": 4.0, "limits.tip_slip_m": 0.01,
     "outputs.video": True, "outputs.camera": "top", "outputs.plots": False,
+    "grasp.lift_squeeze_N": 11.0, "grasp.wrap_speed": 0.2, "grasp.try_release": False, "grasp.wrap_squeeze_N": 8.0,
 }
 
 
@@ -31,6 +34,7 @@ def test_defaults_are_the_libraries_defaults() -> None:
     assert s.limits.to_limits() == PivotLimits()
     assert s.contact() == ContactSettings()
     assert s.arm.to_config() == ArmControllerConfig()
+    assert s.grasp.to_settings() == GraspSettings()
 
 
 @pytest.mark.parametrize("scenario", [Scenario(), override(Scenario(), CHANGED)], ids=["defaults", "changed"])
@@ -64,6 +68,9 @@ def test_changed_fields_reach_the_simulations_settings() -> None:
     assert config.knife.name == "santoku" and config.knife_yaw_deg == -12.5 and config.knife_offset_m == (0.015, -0.02)
     assert config.contact == ContactSettings(mu=0.7, mu_board=0.0, eta=0.02)
     assert s.limits.to_limits().tip_slip_m == 0.01
+    grasp = s.grasp.to_settings()
+    assert grasp == replace(GraspSettings(), lift_squeeze=11.0, wrap=replace(GraspSettings().wrap, speed=0.2),
+                            try_release=False, wrap_squeeze=8.0)
 
 
 @pytest.mark.parametrize(
@@ -88,6 +95,9 @@ def test_changed_fields_reach_the_simulations_settings() -> None:
         ({"phases": "present"}, "phases"),
         ({"knife": "spork"}, "knife"),
         ({"mu": float("nan")}, "mu"),
+        ({"grasp": {"lift_squeeze_N": 0.0}}, "grasp.lift_squeeze_N"),
+        ({"grasp": {"lift_wrap_torque_Nm": 3.0}}, "grasp.lift_wrap_torque_Nm"),
+        ({"grasp": {"power_route": "yes"}}, "grasp.power_route"),
     ],
 )
 def test_errors_name_the_dotted_key(changes, key: str) -> None:

@@ -136,7 +136,8 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     if scenario.phases in PHASE2_STOPS and result.success:
         from knifegrip.sim.power_grasp_episode import run_power_grasp  # noqa: PLC0415
 
-        grasp = run_power_grasp(built, result, observer=observer, stop_after=PHASE2_STOPS[scenario.phases])
+        grasp = run_power_grasp(built, result, scenario.grasp.to_settings(), observer=observer,
+                                stop_after=PHASE2_STOPS[scenario.phases])
         records += grasp.phases
         from knifegrip.geometry import mass_properties  # noqa: PLC0415
         from knifegrip.sim.grasp_timeseries import merge_logs  # noqa: PLC0415

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 import re
 import tomllib
 from collections.abc import Callable, Mapping
@@ -34,10 +35,12 @@ from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.report.render import DEFAULT_CAMERA
 from knifegrip.sim.contact import ContactSettings
 from knifegrip.sim.pivot_episode import PivotSettings, PivotTiming
+from knifegrip.sim.power_grasp_episode import GraspSettings
 from knifegrip.sim.scene import BoardGeometry, Camera, SceneConfig
 
 _TIMING, _FINGERS, _ARM = PivotTiming(), FingerGains(), ArmControllerConfig()
 _PIVOT, _LIMITS, _CONTACT = PivotSettings(), PivotLimits(), ContactSettings()
+_GRASP = GraspSettings()
 
 BOARD_MARGIN_M = 0.01
 """Closest the knife's footprint may come to the board's edge [m]."""
@@ -161,6 +164,42 @@ class PivotScenario(_Section):
     """How much further the pivot turns after the hand first feels the handle, before it freezes [deg]."""
 
 
+class GraspScenario(_Section):
+    """Phase 2's main settings (`GraspSettings`; the rest keep its defaults). The library's
+    "unset" choices (the pivot's squeeze in the wrap, the lift's press in the tighten) are left
+    out: TOML has no null, so a file could not say them."""
+
+    wrap_speed: Annotated[float, Field(gt=0, le=3)] = _GRASP.wrap.speed
+    """Closing speed of fingers 3-5 in the wrap [rad/s]."""
+    wrap_squeeze_N: Annotated[float, Field(gt=0, le=40)] = _GRASP.wrap_squeeze
+    """Thumb normal force from the start of the wrap on [N]."""
+    cage_margin_deg: Annotated[float, Field(ge=0, le=40)] = _GRASP.cage_margin_deg
+    """How far below atan μ the cage brings ξ [deg]."""
+    try_release: bool = _GRASP.try_release
+    """Try the paper's release of thumb and index (III-C) before falling back to the pinch-wrap."""
+    power_route: bool = _GRASP.power_route
+    """After a release that holds, reorient the palm and enclose with thumb and index (III-C)."""
+    tighten_wrap_torque_Nm: Annotated[float, Field(ge=0, le=1)] = _GRASP.tighten_wrap_torque
+    """Press of the wrapped joints in the tighten, on the board [N m]."""
+    lift_squeeze_N: Annotated[float, Field(gt=0, le=40)] = _GRASP.lift_squeeze
+    """Thumb normal force for the lift and after [N]."""
+    lift_wrap_torque_Nm: Annotated[float, Field(ge=0, le=1)] = _GRASP.lift_wrap_torque
+    """Press of the wrapped joints from the lift on [N m]."""
+    lift_height_m: Annotated[float, Field(gt=0, le=0.4)] = _GRASP.lift_height
+    lift_duration: Seconds = _GRASP.lift_duration
+    present_duration: Seconds = _GRASP.present_duration
+    hold: Seconds = _GRASP.hold
+    """Stillness in the cutting-ready pose before the hold drift is measured [s]."""
+
+    def to_settings(self) -> GraspSettings:
+        return replace(_GRASP, wrap=replace(_GRASP.wrap, speed=self.wrap_speed), wrap_squeeze=self.wrap_squeeze_N,
+                       cage_margin_deg=self.cage_margin_deg, try_release=self.try_release,
+                       power_route=self.power_route, tighten_wrap_torque=self.tighten_wrap_torque_Nm,
+                       lift_squeeze=self.lift_squeeze_N, lift_wrap_torque=self.lift_wrap_torque_Nm,
+                       lift_height=self.lift_height_m, lift_duration=self.lift_duration,
+                       present_duration=self.present_duration, hold=self.hold)
+
+
 class LimitsScenario(_Section):
     """The phase-1 invariants the judge checks (`PivotLimits`)."""
 
@@ -218,6 +257,7 @@ class Scenario(_Section):
     arm: ArmScenario = ArmScenario()
     fingers: FingerScenario = FingerScenario()
     pivot: PivotScenario = PivotScenario()
+    grasp: GraspScenario = GraspScenario()
     limits: LimitsScenario = LimitsScenario()
     outputs: OutputsScenario = OutputsScenario()
 
@@ -285,7 +325,7 @@ def _check_on_board(s: Scenario, board: BoardGeometry = BoardGeometry()) -> None
 
 _SECTIONS: dict[str, type[BaseModel]] = {
     "timing": TimingScenario, "arm": ArmScenario, "fingers": FingerScenario,
-    "pivot": PivotScenario, "limits": LimitsScenario, "outputs": OutputsScenario,
+    "pivot": PivotScenario, "grasp": GraspScenario, "limits": LimitsScenario, "outputs": OutputsScenario,
 }
 
 

@@ -11,8 +11,13 @@
   knife slides or turns more than `drop_m` / `drop_deg` relative to the palm, or leaves the
   hand, the paper's route has failed; the episode then restores the state saved at the end of
   the cage (simulation and controllers) and continues on the fallback route (pinch and wrap
-  kept, no release), labelled as such. A release that holds is reported and undone the same
-  way: reorient and enclose (t5 → t6) are not implemented.
+  kept, no release), labelled as such.
+* reorient, enclose (III-C, t5 → t6; only after a release that held): the palm turns about p5,
+  the little finger's distal link, until the handle lies across it (`aligned_palm_rotation`),
+  fingers 3-5 following on their compliant joint targets; thumb and index close again along
+  the line from their open posture through the pinch posture until one of their links touches.
+  A power grasp needs the palm and four fingers, the thumb among them, on the handle; short of
+  that, or if the knife moves or leaves the hand, the attempt is undone like a failed release.
 * lift: the palm rises `lift_height`; present: it turns about the knife's centre of mass until
   the blade plane is vertical, edge down, spine horizontal; hold_present: `hold` s still.
 
@@ -38,12 +43,16 @@ from knifegrip.geometry import handle_end, mass_properties, point_p0
 from knifegrip.geometry.fixed_order import cross, mat3_vec, rotation_angle_deg
 from knifegrip.sim.grasp_log import GraspLog
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
+from knifegrip.planning.power_grasp import aligned_palm_rotation
 from knifegrip.sim.poses import TurnAbout, still
+from knifegrip.sim.poses import still as poses_still
 from knifegrip.sim.scene import Scene
 from knifegrip.sim.shadow_hand import HAND_JOINTS
 
 PHASES2 = ("wrap", "cage", "release", "reorient", "enclose", "tighten", "lift", "present", "hold_present")
 WRAP_FINGERS = ("mf", "rf", "lf")
+LEFT_HAND_S = 0.1
+"""With no hand link touching the knife for this long [s], it has left the hand."""
 _LINKS = {"mf": ("proximal", "middle", "distal"), "rf": ("proximal", "middle", "distal"),
           "lf": ("proximal", "middle", "distal")}
 
@@ -80,6 +89,16 @@ class GraspSettings:
     """The release also fails as soon as the (sensed) knife moves more than this relative to the
     board (issue 4: it stays within 5 mm / 5° in phases 1-5); None: only `drop_m` / `drop_deg`
     relative to the palm (the attempt then turned it ≈ 9.5° on every knife before failing)."""
+    power_route: bool = True
+    """After a release that holds, go on with the paper's reorient and enclose (III-C, t5 → t6)."""
+    reorient_duration: float = 3.0
+    """[s] The palm's turn about p5 onto the knife frame."""
+    enclose_speed: float = 0.3
+    """[rad/s] Thumb and index close along their path at this speed on the joint that moves most."""
+    enclose_overshoot: float = 2.0
+    """Thumb and index close along the line from their open posture through their pinch posture,
+    at most this many times its length (they stop at the first touch of one of their links)."""
+    enclose_timeout: float = 8.0
     lift_height: float = 0.13
     """[m]"""
     lift_duration: float = 4.0
@@ -144,7 +163,8 @@ class GraspRun:
     success: bool
     reason: str
     grasp_type: str
-    """"power", "fallback pinch-wrap", "fallback pinch" (fingers 3-5 opened for the lift) or "none"."""
+    """"power" (palm and four fingers, thumb opposing, after the paper's route), "fallback
+    pinch-wrap", "fallback pinch" (fingers 3-5 opened for the lift) or "none"."""
     phases: list[PhaseRecord]
     log: GraspLog
     metrics: dict
@@ -285,6 +305,8 @@ class _Episode:
         if settings.arm_kd is not None:
             self.arm.set_damping([settings.arm_kd] * 6)
         self.hand_mode = "pinch"  # or "joints"
+        self.release_from: np.ndarray | None = None
+        """Hand posture the release opened thumb and index from (the enclose closes back through it)."""
         self._spec = mujoco.mjtState.mjSTATE_INTEGRATION
         self._pre_step = np.empty(mujoco.mj_stateSize(self.model, self._spec))
         """The simulation state of the last tick, ctrl set, before its mj_step (for `snapshot`)."""
@@ -553,19 +575,19 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
     ep.palm_target = move(move.end_time)
     ep.palm_target = still(ep.palm_target.position, ep.palm_target.rotation)
 
-    # release (III-C), tried from a saved state
+    # release (III-C), tried from a saved state; if it holds, reorient and enclose
     attempt = None
     grasp_type = "fallback pinch-wrap"
     if s.try_release:
         snap = ep.snapshot()
         attempt = _try_release(ep, hold_target)
-        if attempt["held"]:
-            # The paper's route has no next step here yet (reorient and enclose, III-C t5 → t6),
-            # so the held release is reported and undone like a failed one: the episode carries
-            # on with a grasp that holds the knife instead of ending on an unimplemented step.
-            ep.phases[-1].reason += "; reorient and enclose (III-C, t5 → t6) are not implemented"
-        ep.restore(snap)
-        ep.phases[-1].reason += f"; restored the caged state at t = {ep.data.time:.3f} s, fallback: pinch and wrap kept"
+        if attempt["held"] and s.power_route:
+            attempt["power"] = _reorient_and_enclose(ep)
+            if attempt["power"]["formed"]:
+                grasp_type = "power"
+        if grasp_type != "power":
+            ep.restore(snap)
+            ep.phases[-1].reason += f"; restored the caged state at t = {ep.data.time:.3f} s, fallback: pinch and wrap kept"
 
     # tighten: more squeeze and wrap torque now that the pivot's bound is behind
     f_start, t_start = ep._cmd_palm["force"], float(ep.data.time)
@@ -583,7 +605,8 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
         ep._cmd_palm["force"] = f_start + a * (s.lift_squeeze - f_start)
         ep.set_refs({c: ref0[c] + a * extra for c in touched})
         wrap = f"fingers 3-5 opened {s.wrap_open:g} rad" if s.wrap_open > 0.0 else f"wrap {on_board_torque:g} N m"
-        return f"thumb {s.lift_squeeze:g} N, {wrap}" if a >= 1.0 else None
+        grip = "thumb and index enclosing" if grasp_type == "power" else f"thumb {s.lift_squeeze:g} N"
+        return f"{grip}, {wrap}" if a >= 1.0 else None
 
     if not ep.run_phase("tighten", hold_target, tightened, s.tighten + 0.5, on_board):
         return fail(ep.phases[-1].reason)
@@ -685,6 +708,7 @@ def _try_release(ep: _Episode, hold_target) -> dict:
     r = ep.reading
     ep.joint_ref[:] = ep.pinch.hold_ref
     q0 = r.hand_q.copy()
+    ep.release_from = q0
     ep.joint_ref[:] = np.where(np.isin(np.arange(len(q0)), _columns(ep, ("th", "ff"))), q0, ep.joint_ref)
     q_open = ep.plan.pregrasp.hand_q()
     cols = _columns(ep, ("th", "ff"))
@@ -728,6 +752,99 @@ def _try_release(ep: _Episode, hold_target) -> dict:
     links = [ep.names[k] for k in np.flatnonzero(ep.reading.tactile_normal_force > 0)]
     return {"held": held, "moved_m": worst[0], "turned_deg": worst[1], "links_at_end": links,
             "reason": ep.phases[-1].reason}
+
+
+def _reorient_and_enclose(ep: _Episode) -> dict:
+    """The paper's t5 → t6 after a release that held: the palm turns about p5 (the little
+    finger's distal link) onto the knife frame (`aligned_palm_rotation`), fingers 3-5 keeping
+    their compliant joint targets so that they follow passively; then thumb and index close
+    again along the line from their open posture through the pinch posture until one of their
+    links touches. A power grasp is formed when the palm and at least four fingers, the thumb
+    among them, touch the handle. The knife must stay within `release_still_m` /
+    `release_still_deg` of the board's frame throughout (phases 1-5 of issue 4)."""
+    s = ep.settings
+    r = ep.reading
+    lf = ep.model.body("rh_lfdistal").id
+    p5 = ep.robot.data.xipos[lf].copy()
+    palm_pos, palm_rot = ep.palm_pose()
+    goal = aligned_palm_rotation(palm_rot, r.knife_rot)
+    start = ep.palm_target
+    rotvec = Rotation.from_matrix(goal @ palm_rot.T).as_rotvec()
+    turn = TurnAbout(p5, start.position, start.rotation, rotvec, np.zeros(3), s.reorient_duration, float(ep.data.time))
+    ref_pos, ref_rot = r.knife_pos.copy(), r.knife_rot.copy()
+    out = {"formed": False, "turn_deg": float(np.degrees(np.linalg.norm(rotvec))), "links": [], "reason": ""}
+    last_touch = [float(ep.data.time)]
+
+    def still() -> str:
+        k = ep.reading
+        moved = float(np.linalg.norm(k.knife_pos - ref_pos))
+        turned = _rotation_deg(k.knife_rot @ ref_rot.T)
+        if s.release_still_m is not None and (moved > s.release_still_m or turned > s.release_still_deg):
+            return f"the knife moved {1000 * moved:.1f} mm / {turned:.1f}° relative to the board"
+        if k.tactile_normal_force.sum() > 0.0:
+            last_touch[0] = k.time
+        elif k.time - last_touch[0] > LEFT_HAND_S:  # wrapped links chatter: one empty tick is not a loss
+            return f"no hand link has touched the knife for {1000 * LEFT_HAND_S:.0f} ms"
+        return ""
+
+    def turned() -> str | None:
+        return f"palm turned {out['turn_deg']:.1f}° about p5" if ep.data.time >= turn.end_time + s.dwell - 1e-9 else None
+
+    if not ep.run_phase("reorient", turn, turned, s.reorient_duration + s.dwell + 0.5, still):
+        out["reason"] = "reorient: " + ep.phases[-1].reason
+        return out
+    ep.palm_target = poses_still(turn(turn.end_time).position, turn(turn.end_time).rotation)
+
+    cols = _columns(ep, ("th", "ff"))
+    q_open = ep.reading.hand_q[cols].copy()
+    q_pinch = ep.release_from[cols]  # the pinch posture the release opened from
+    step = q_pinch - q_open
+    length = float(np.max(np.abs(step)))
+    lo, hi = np.array([ep.model.joint(HAND_JOINTS[c]).range for c in cols]).T
+    progress = {"th": 0.0, "ff": 0.0}
+    stopped: dict[str, str] = {}
+    finger_cols = {f: np.isin(cols, _columns(ep, (f,))) for f in progress}
+    finger_slots = {f: [ep.slot[n] for n in ep.names if n.startswith(f"rh_C_{f}")] for f in progress}
+    t_last = [float(ep.data.time)]
+
+    def enclosed() -> str | None:
+        k = ep.reading
+        dt = k.time - t_last[0]
+        t_last[0] = k.time
+        for f in progress:
+            if f in stopped:
+                continue
+            if (k.tactile_normal_force[finger_slots[f]] > s.wrap.touch).any():
+                stopped[f] = "contact"
+                continue
+            progress[f] += s.enclose_speed * dt / max(length, 1e-9)
+            if progress[f] >= s.enclose_overshoot:
+                stopped[f] = "end of path"
+        target = ep.joint_ref[cols].copy()
+        for f, a in progress.items():
+            m = finger_cols[f]
+            target[m] = np.clip(q_open[m] + a * step[m], lo[m], hi[m])
+        ep.joint_ref[cols] = target
+        if len(stopped) == len(progress):
+            return "; ".join(f"{f}: {why}" for f, why in stopped.items())
+        return None
+
+    if not ep.run_phase("enclose", lambda t: ep.palm_target, enclosed, s.enclose_timeout, still):
+        out["reason"] = "enclose: " + ep.phases[-1].reason
+        return out
+    links = [ep.names[k] for k in np.flatnonzero(ep.reading.tactile_normal_force > 0)]
+    fingers = {f for f in ("th", "ff", "mf", "rf", "lf") if any(n.startswith(f"rh_C_{f}") for n in links)}
+    palm = any(n.startswith("rh_C_palm") for n in links)
+    out["links"] = links
+    if palm and "th" in fingers and len(fingers) >= 4:
+        out["formed"] = True
+        out["reason"] = "power grasp: palm and " + ", ".join(sorted(fingers))
+    else:
+        out["reason"] = (f"no power grasp: {'the palm and ' if palm else 'no palm; '}"
+                         f"{len(fingers)} fingers ({', '.join(sorted(fingers)) or 'none'}) touch the handle")
+        ep.phases[-1].success = False
+        ep.phases[-1].reason = out["reason"]
+    return out
 
 
 def _columns(ep: _Episode, fingers: tuple[str, ...]) -> np.ndarray:
