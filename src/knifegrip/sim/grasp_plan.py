@@ -26,7 +26,7 @@ from scipy.optimize import minimize_scalar
 from knifegrip.errors import KnifegripError
 from knifegrip.geometry import KnifeSpec, Pinch, handle_end, pinch_at
 from knifegrip.sim.pivot_geometry import PSI_TOLERANCE, PivotGeometry, PivotGeometryChecker
-from knifegrip.sim.placement import PLACEMENT_JOINTS, Placement, PlacementSolver
+from knifegrip.sim.placement import NOMINAL_FINGERS, PLACEMENT_JOINTS, Placement, PlacementSolver
 from knifegrip.sim.scene import Scene
 from knifegrip.sim.shadow_hand import FINGERTIPS
 
@@ -90,14 +90,29 @@ class GraspPlan:
         }
 
 
-def palm_rotation_for(knife_rot: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Requested palm orientation for a knife pose, and whether the thumb is on the spine."""
-    x = POINT_IN_PALM / np.linalg.norm(POINT_IN_PALM)
-    line = LINE_IN_PALM - x * (x @ LINE_IN_PALM)
+def palm_rotation_for(knife_rot: np.ndarray, line_in_palm: np.ndarray = LINE_IN_PALM,
+                      point_in_palm: np.ndarray = POINT_IN_PALM,
+                      line_in_knife: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
+    """Requested palm orientation for a knife pose, and whether the thumb is on the spine.
+
+    `line_in_palm` (thumb to index) and `point_in_palm` (butt to point) are the pinch family's
+    directions in the palm frame; the line is made perpendicular to the knife's axis. By default
+    ℓ is taken as the knife's ∓y (the section angle ignored); `line_in_knife`, the pinch's own
+    thumb-to-index direction in the knife frame, aligns that instead (the knife's roll in the
+    hand then no longer follows its section angle).
+    """
+    x = np.asarray(point_in_palm, dtype=float) / np.linalg.norm(point_in_palm)
+    line = np.asarray(line_in_palm, dtype=float) - x * (x @ line_in_palm)
     line /= np.linalg.norm(line)
     thumb_on_spine = knife_rot[2, 2] >= 0.0  # knife z up: thumb on +y (spine) keeps palm down
-    y = -line if thumb_on_spine else line  # knife +y in palm coordinates
-    in_palm = np.column_stack([x, y, np.cross(x, y)])  # knife axes in palm coordinates
+    if line_in_knife is None:
+        y = -line if thumb_on_spine else line  # knife +y in palm coordinates
+        in_palm = np.column_stack([x, y, np.cross(x, y)])  # knife axes in palm coordinates
+    else:
+        lk = np.asarray(line_in_knife, dtype=float) - np.array([1.0, 0.0, 0.0]) * line_in_knife[0]
+        lk /= np.linalg.norm(lk)
+        knife_side = np.column_stack([[1.0, 0.0, 0.0], lk, np.cross([1.0, 0.0, 0.0], lk)])
+        in_palm = np.column_stack([x, line, np.cross(x, line)]) @ knife_side.T
     return knife_rot @ in_palm.T, thumb_on_spine
 
 
@@ -128,8 +143,18 @@ def _oriented(p: Pinch, thumb_on_spine: bool) -> Pinch:
 
 
 def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_qpos: np.ndarray,
-               arm_start: np.ndarray, *, behind_heel_fraction: float | None = None) -> GraspPlan:
+               arm_start: np.ndarray, *, behind_heel_fraction: float | None = None,
+               line_in_palm: np.ndarray = LINE_IN_PALM, point_in_palm: np.ndarray = POINT_IN_PALM,
+               posture: np.ndarray = NOMINAL_FINGERS, candidates: tuple[float, ...] = BEHIND_HEEL_CANDIDATES,
+               max_palm_gap: float | None = None, align_line: bool = False) -> GraspPlan:
     """Search the pinch for a knife lying at (knife_pos, knife_rot); see the module docstring.
+
+    The keywords choose the pinch family (defaults: the current one): ℓ's and the knife's
+    directions in the palm frame (`palm_rotation_for`), the nominal wrist/thumb/index posture,
+    the ℓ positions tried (fractions of the handle behind the heel) and, if given, the largest
+    handle-palm gap at ψ [m] a candidate may leave (`PivotGeometry.palm_gap`; None: not checked).
+    `align_line` requests the palm orientation from each candidate's own ℓ (`palm_rotation_for`'s
+    `line_in_knife`) rather than from the knife's y axis.
 
     Raises:
         GraspPlanError: no candidate passes, with the best candidate's failure.
@@ -137,15 +162,17 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
     spec = scene.config.knife
     solver = PlacementSolver(scene.model, home_qpos)
     checker = PivotGeometryChecker(scene.model)
-    palm_rot, on_spine = palm_rotation_for(knife_rot)
+    palm_rot, on_spine = palm_rotation_for(knife_rot, line_in_palm, point_in_palm)
     height = float(knife_pos[2] - scene.config.board.top_z)
-    fractions = BEHIND_HEEL_CANDIDATES if behind_heel_fraction is None else (behind_heel_fraction,)
+    fractions = tuple(candidates) if behind_heel_fraction is None else (behind_heel_fraction,)
     failures: list[str] = []
     for fraction in fractions:
         behind = fraction * spec.handle.length
         pinch = level_pinch(spec, knife_rot, height, behind, on_spine)
+        if align_line:
+            palm_rot, _ = palm_rotation_for(knife_rot, line_in_palm, point_in_palm, pinch.p2 - pinch.p1)
         targets = tuple((knife_pos + knife_rot @ p, knife_rot @ n) for p, n in ((pinch.p1, pinch.n1), (pinch.p2, pinch.n2)))
-        grasp = solver.solve(targets, palm_rot, arm_start)
+        grasp = solver.solve(targets, palm_rot, arm_start, posture=posture)
         where = f"ℓ {1000 * behind:.0f} mm behind the heel"
         if not grasp.converged:
             failures.append(f"{where}: the posture does not reach the contacts "
@@ -153,7 +180,7 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
             continue
         qpos = placement_qpos(scene, home_qpos, grasp)
         geometry = checker.check(qpos, knife_pos, knife_rot, targets[0][0], targets[1][0], handle_end(spec))
-        problem = _problem(geometry)
+        problem = _problem(geometry, max_palm_gap)
         if problem:
             failures.append(f"{where}: {problem}")
             continue
@@ -192,7 +219,7 @@ def _solve_offset(solver: PlacementSolver, targets, moved, palm_rot: np.ndarray,
     return x
 
 
-def _problem(g: PivotGeometry) -> str:
+def _problem(g: PivotGeometry, max_palm_gap: float | None = None) -> str:
     if g.start_clearance["hand-knife"] < MIN_KNIFE_CLEARANCE:
         return f"a hand link comes within {1000 * g.start_clearance['hand-knife']:.1f} mm of the knife"
     if g.start_clearance["hand-board"] < MIN_BOARD_CLEARANCE:
@@ -207,6 +234,8 @@ def _problem(g: PivotGeometry) -> str:
     short = {f: m for f, m in g.reach_margin.items() if m < MIN_REACH}
     if short:
         return "fingers " + ", ".join(f"{f} ({1000 * m:.1f} mm)" for f, m in short.items()) + " cannot reach the handle at ψ"
+    if max_palm_gap is not None and not g.palm_gap <= max_palm_gap:
+        return f"the handle ends {1000 * g.palm_gap:.1f} mm from the palm at ψ (at most {1000 * max_palm_gap:.1f} mm)"
     return ""
 
 

@@ -29,6 +29,8 @@ PSI_MAX = np.radians(80.0)
 _DISTANCE_CUTOFF = 0.2  # [m]; larger distances are reported as the cutoff
 
 PINCHING_GEOMS = ("rh_C_thdistal", "rh_C_ffdistal")
+PALM_GEOMS = ("rh_C_palm0", "rh_C_palm1")
+"""The palm's collision boxes (the power grasp's palm contact)."""
 """The fingertips that hold the handle; their contact is the pinch, not an obstruction."""
 
 WRAP_FINGERS = ("mf", "rf", "lf")
@@ -56,6 +58,13 @@ class PivotGeometry:
     """Smallest distance at the pinch pose [m]: 'hand-knife' (non-pinching links), 'hand-board'."""
     reach_margin: dict[str, float]
     """Per finger 3-5: how deep [m] its links could press into the handle at ψ (> 0: reaches)."""
+    palm_gap: float = np.nan
+    """Distance [m] between the handle and the palm's collision boxes (rh_C_palm0/1) at ψ (NaN: no ψ)."""
+    handle_palm_tilt: float = np.nan
+    """Angle [rad] between the handle's axis and the palm plane at ψ (0: parallel to the palm)."""
+    handle_in_palm: np.ndarray | None = None
+    """Heel and butt on the handle's axis in the palm frame at ψ (2, 3) [m] (x thumb side, −y palm
+    normal, z along the fingers)."""
 
     @property
     def fingers_reach(self) -> bool:
@@ -79,6 +88,8 @@ class PivotGeometryChecker:
         pinching = {m.geom(n).id for n in PINCHING_GEOMS}
         self._obstacles = [g for g in hand if g not in pinching]
         self._hand = hand
+        self._palm_geoms = [m.geom(n).id for n in PALM_GEOMS]
+        self._palm_body = m.body("rh_palm").id
         self._fromto = np.zeros(6)
         self._rot: np.ndarray | None = None
         self._quat = np.zeros(4)
@@ -132,10 +143,26 @@ class PivotGeometryChecker:
                 psi, stop = float(angle), self.model.geom(geom).name
                 break
         reach = {}
+        gap, tilt, in_palm = np.nan, np.nan, None
         if np.isfinite(psi):
             pos, rot = _turned(knife_pos, knife_rot, p1, axis, psi)
+            gap, tilt, in_palm = self.palm_measures(qpos, pos, rot, butt)
             reach = {f: self._reach(qpos, pos, rot, f) for f in WRAP_FINGERS}
-        return PivotGeometry(psi=psi, psi_near=psi_near, stop_geom=stop, rotation_axis=axis, start_clearance=clearance, reach_margin=reach)
+        return PivotGeometry(psi=psi, psi_near=psi_near, stop_geom=stop, rotation_axis=axis, start_clearance=clearance,
+                             reach_margin=reach, palm_gap=gap, handle_palm_tilt=tilt, handle_in_palm=in_palm)
+
+    def palm_measures(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray,
+                      butt: np.ndarray) -> tuple[float, float, np.ndarray]:
+        """Handle-palm gap [m], the handle's tilt out of the palm plane [rad], and heel and butt
+        in the palm frame (2, 3) [m], for the knife at (knife_pos, knife_rot) and the hand at `qpos`."""
+        self._set(qpos, knife_pos, knife_rot)
+        gap = min(self._distance(self._handle, g) for g in self._palm_geoms)
+        palm_rot = self.data.xmat[self._palm_body].reshape(3, 3)
+        palm_pos = self.data.xpos[self._palm_body]
+        axis = knife_rot[:, 0]
+        tilt = float(np.arcsin(min(1.0, abs(axis @ palm_rot[:, 1]))))
+        ends = np.array([knife_pos, knife_pos + knife_rot @ butt])
+        return gap, tilt, (ends - palm_pos) @ palm_rot
 
     def _reach(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray, finger: str) -> float:
         """Deepest penetration into the handle over a grid of the finger's flexion [m]."""
@@ -163,4 +190,4 @@ def _turned(pos: np.ndarray, rot: np.ndarray, point: np.ndarray, axis: np.ndarra
     return point + turn @ (pos - point), turn @ rot
 
 
-__all__ = ["PivotGeometry", "PivotGeometryChecker", "PINCHING_GEOMS", "PIVOT_STEP", "PSI_MAX", "PSI_TOLERANCE"]
+__all__ = ["PivotGeometry", "PivotGeometryChecker", "PINCHING_GEOMS", "PALM_GEOMS", "PIVOT_STEP", "PSI_MAX", "PSI_TOLERANCE"]
