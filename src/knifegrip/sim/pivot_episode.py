@@ -21,8 +21,9 @@ Phases and their controllers:
 from __future__ import annotations
 
 import time as _time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -110,6 +111,9 @@ class PivotSettings:
     psi_overshoot_deg: float = 0.5
     """How far past the handle's first touch of the hand the path goes [deg]."""
     behind_heel_fraction: float | None = None
+    plan_options: Mapping[str, Any] | None = None
+    """Extra keywords for `plan_grasp` (the pinch family: line_in_palm, point_in_palm, posture,
+    candidates, max_palm_gap, align_line); None: the planner's defaults."""
     timing: PivotTiming = field(default_factory=PivotTiming)
     finger_gains: FingerGains = field(default_factory=FingerGains)
     arm: ArmControllerConfig = field(default_factory=ArmControllerConfig)
@@ -332,7 +336,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 k_pos, k_rot = reading.knife_pos.copy(), reading.knife_rot.copy()
                 try:
                     plan = plan_grasp(scene, k_pos, k_rot, data.qpos.copy(), reading.arm_q.copy(),
-                                      behind_heel_fraction=settings.behind_heel_fraction)
+                                      behind_heel_fraction=settings.behind_heel_fraction,
+                                      **dict(settings.plan_options or {}))
                 except GraspPlanError as exc:
                     # No pinch realises the strategy on this knife and hand: like an empty squeeze
                     # window, a verdict on the strategy, made before anything moves.
