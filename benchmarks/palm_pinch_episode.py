@@ -2,13 +2,15 @@
 
     PYTHONPATH=src python benchmarks/palm_pinch_episode.py --knife chef --a -15 --b 10 --c -15 \\
         --fractions 0.15 0.25 [--posture default] [--align]
-    PYTHONPATH=src python benchmarks/palm_pinch_episode.py --knife chef --default
+    PYTHONPATH=src python benchmarks/palm_pinch_episode.py --knife chef --default [--phase2]
 
 Runs `run_pivot` with `PivotSettings.plan_options` set to the family (ℓ and knife directions
 from (a, b, c) as in palm_pinch_search.py, posture, the ℓ positions in order), judges it with
 the pivot report's limits, and prints, at the end of the episode (the pivot's hold), the
 handle's distance to the palm boxes and to the little finger's metacarpal, its tilt out of the
-palm plane, heel and butt in the palm frame, and the hand links touching the handle.
+palm plane, heel and butt in the palm frame, and the hand links touching the handle. With
+`--phase2` it continues into phase 2 until the grasp is formed (wrap, cage, the paper's release
+attempt, tighten) and prints whether the release held and the links touching at the end.
 """
 
 from __future__ import annotations
@@ -65,6 +67,8 @@ def main() -> None:
     ap.add_argument("--fractions", type=float, nargs="+")
     ap.add_argument("--posture", default="default", choices=sorted(search.POSTURES))
     ap.add_argument("--align", action="store_true")
+    ap.add_argument("--phase2", action="store_true",
+                    help="continue with phase 2 up to the formed grasp (run_power_grasp(stop_after='grasp'))")
     args = ap.parse_args()
     options = None
     if not args.default:
@@ -87,6 +91,16 @@ def main() -> None:
     out["metrics"] = {k: metrics.get(k) for k in keys}
     if "state" in run.extra:
         out["end"] = end_measures(scene, run.extra["state"]["data"])
+    if args.phase2 and run.success:
+        from knifegrip.sim.power_grasp_episode import GraspSettings, run_power_grasp
+
+        grasp = run_power_grasp(scene, run, GraspSettings(), stop_after="grasp")
+        out["phase2"] = {"success": grasp.success, "grasp_type": grasp.grasp_type, "reason": grasp.reason,
+                         "phases": [[p.name, p.success, p.reason] for p in grasp.phases],
+                         "release_attempt": grasp.release_attempt,
+                         "power_grasp_links": grasp.metrics.get("power_grasp_links"),
+                         "phase2_knife_motion_mm_deg": [1000 * grasp.metrics.get("phase2_knife_motion_m", np.nan),
+                                                        grasp.metrics.get("phase2_knife_motion_deg")]}
     print(json.dumps(out, indent=1, default=lambda v: v.tolist() if isinstance(v, np.ndarray) else float(v)))
 
 

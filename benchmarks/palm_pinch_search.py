@@ -267,7 +267,8 @@ def family(a: float, b: float, c: float, posture: str, fractions, out=sys.stdout
             continue
         reach = " ".join(f"{v:.1f}" for v in r["reach_mm"].values()) or "–"
         knuckles = " ".join(f"{v:.0f}" for v in (r.get("knuckle_to_axis_mm") or {}).values()) or "–"
-        verdict = r["problem"] or ("pass" + (" (gap ≤ 5 mm)" if passes(r) else " (checks only)"))
+        on = "palm box" if r["palm_gap_mm"] <= 5.0 else "lf metacarpal"
+        verdict = r["problem"] or (f"pass, ≤ 5 mm from the {on}" if passes(r) else "pass (checks only)")
         print(f"| {knife} | {1000 * r['fraction'] * bench.spec.handle.length:.1f} mm ({r['fraction']:g}) | {r['psi_deg']:.1f}° "
               f"| {r['stop'][5:]} | {r['palm_gap_mm']:.1f} / {r['lfmc_gap_mm']:.1f} mm | {r['tilt_deg']:.1f}° | {reach} | {knuckles} "
               f"| {r['clear_knife_mm']:.1f} / {r['clear_board_mm']:.1f} mm | {r['th_margin_rad']:.2f} / {r['ff_margin_rad']:.2f} rad "

@@ -90,3 +90,11 @@ def test_line_in_knife_along_the_spine_normal_is_the_default_request(chef):
     axis_in_palm = default.T @ krot[:, 0]
     assert np.degrees(np.arccos((np.trace(rel) - 1) / 2)) == pytest.approx(20.0, abs=1e-9)
     np.testing.assert_allclose(rel @ axis_in_palm, axis_in_palm, atol=1e-12)
+
+
+def test_pivot_settings_pass_the_family_to_the_planner():
+    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
+
+    scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
+    run = run_pivot(scene, PivotSettings(plan_options={"max_palm_gap": 0.005}))
+    assert not run.success and "from the palm at ψ" in run.reason
