@@ -1,8 +1,9 @@
 """Phase 2 (issue 4) for every built-in knife at the defaults and the chef at μ = 0.5 and 2.
 
-    .venv/bin/python benchmarks/phase2_table.py [CASE ...] > table.md
+    .venv/bin/python benchmarks/phase2_table.py [--set KEY=VALUE ...] [CASE ...] > table.md
 
-A CASE is ``knife:mu`` (e.g. ``chef:2``); without any, the issue's nine cases. Each runs the whole
+A CASE is ``knife:mu`` (e.g. ``chef:2``); without any, the issue's nine cases. ``--set`` changes
+a scenario field by its dotted key for every case (``--set pivot.pinch_family=palm``). Each runs the whole
 episode of `knifegrip run --knife K --mu M` (all phases, the disturbance test, no files written) on
 two workers and prints one markdown table of issue 4's metrics, with the disturbance limits below
 their targets (m‖g‖ for forces, m‖g‖ × 0.05 m for torques) named in the last column.
@@ -13,18 +14,21 @@ from __future__ import annotations
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
+from knifegrip.commands import _parse_set
+
 CASES = ("chef:1", "santoku:1", "paring:1", "utility:1", "bread:1", "cleaver:1", "nakiri:1", "chef:0.5", "chef:2")
 FORCES = ("+x_N", "-x_N", "+y_N", "-y_N", "+z_N", "-z_N")
 TORQUES = ("+rx_Nm", "-rx_Nm", "+ry_Nm", "-ry_Nm", "+rz_Nm", "-rz_Nm")
 TORQUE_ARM_M = 0.05
 
 
-def one(case: str) -> dict:
+def one(case: str, changes: dict | None = None) -> dict:
     from knifegrip.episode import run_scenario  # noqa: PLC0415 (in the worker)
-    from knifegrip.scenario import Scenario  # noqa: PLC0415
+    from knifegrip.scenario import Scenario, override  # noqa: PLC0415
 
     knife, mu = case.split(":")
-    return run_scenario(Scenario(knife=knife, mu=float(mu), phases="all", disturbance=True), out=None)
+    scenario = override(Scenario(knife=knife, mu=float(mu), phases="all", disturbance=True), changes or {})
+    return run_scenario(scenario, out=None)
 
 
 def _mm_deg(m: dict, prefix: str) -> str:
@@ -55,13 +59,18 @@ def row(case: str, report: dict) -> str:
 
 
 def main(argv: list[str]) -> None:
+    changes: dict = {}
+    while argv[:1] == ["--set"]:
+        key, value = _parse_set(argv[1])
+        changes[key] = value
+        argv = argv[2:]
     cases = argv or list(CASES)
     print("| case | ok | grasp | links at end of phase 5 | wrap · release · tighten mm / ° | phase-2 motion mm / ° "
           "| lift mm | pose err ° | hold drift mm / ° | +x −x +y −y +z −z [N] | +rx −rx +ry −ry +rz −rz [N m] "
           "| below target |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     with ProcessPoolExecutor(2) as pool:
-        for case, report in zip(cases, pool.map(one, cases)):
+        for case, report in zip(cases, pool.map(one, cases, [changes] * len(cases))):
             print(row(case, report), flush=True)
 
 

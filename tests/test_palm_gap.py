@@ -7,6 +7,7 @@ from knifegrip.geometry import resolve_knife
 from knifegrip.sim.grasp_plan import (
     BEHIND_HEEL_CANDIDATES,
     LINE_IN_PALM,
+    PINCH_FAMILIES,
     POINT_IN_PALM,
     GraspPlanError,
     palm_rotation_for,
@@ -25,17 +26,28 @@ def chef():
     return args, plan_grasp(*args)
 
 
-def test_default_pivot_end_leaves_the_handle_off_the_palm(chef):
-    # decisions.md, helper/phase2b: the handle ends beyond the palm box (z ≈ 125-130 mm),
-    # tilted ≈ 32° out of the palm plane, tens of millimetres from the palm.
-    _, plan = chef
-    g = plan.geometry
+def test_fingers_pivot_end_leaves_the_handle_off_the_palm(chef):
+    # decisions.md, helper/phase2b: with the "fingers" pinch the handle ends beyond the palm box
+    # (z ≈ 125-130 mm), tilted ≈ 32° out of the palm plane, tens of millimetres from the palm.
+    args, _ = chef
+    g = plan_grasp(*args, **PINCH_FAMILIES["fingers"]).geometry
     assert 0.02 < g.palm_gap < 0.04
     assert np.degrees(g.handle_palm_tilt) == pytest.approx(32.8, abs=1.0)
     heel, butt = g.handle_in_palm
     assert butt[2] > 0.087  # past the palm box's end
     # the butt is one handle length from the heel
     assert np.linalg.norm(heel - butt) == pytest.approx(resolve_knife("chef").handle.length, abs=1e-9)
+
+
+def test_default_pivot_end_brings_the_handle_to_the_palm(chef):
+    # The "palm" pinch (docs/palm_pinch_search.md): the chef's butt stops on the palm's
+    # little-finger edge, over the palm box (z < 87 mm), the handle within 7 mm of the box.
+    _, plan = chef
+    g = plan.geometry
+    assert g.stop_geom == "rh_C_lfmetacarpal"
+    assert g.palm_gap < 0.007
+    _, butt = g.handle_in_palm
+    assert butt[2] < 0.087
 
 
 def test_palm_measures_agree_with_a_direct_distance(chef):
@@ -71,10 +83,10 @@ def test_explicit_default_family_gives_the_same_plan(chef):
     np.testing.assert_array_equal(palm_rotation_for(args[2])[0], palm_rotation_for(args[2], LINE_IN_PALM, POINT_IN_PALM)[0])
 
 
-def test_max_palm_gap_refuses_the_default_pinch(chef):
+def test_max_palm_gap_refuses_the_fingers_pinch(chef):
     args, _ = chef
     with pytest.raises(GraspPlanError, match="from the palm at ψ"):
-        plan_grasp(*args, max_palm_gap=0.005)
+        plan_grasp(*args, **PINCH_FAMILIES["fingers"], max_palm_gap=0.005)
 
 
 def test_line_in_knife_along_the_spine_normal_is_the_default_request(chef):
@@ -96,5 +108,5 @@ def test_pivot_settings_pass_the_family_to_the_planner():
     from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
-    run = run_pivot(scene, PivotSettings(plan_options={"max_palm_gap": 0.005}))
+    run = run_pivot(scene, PivotSettings(plan_options={**PINCH_FAMILIES["fingers"], "max_palm_gap": 0.005}))
     assert not run.success and "from the palm at ψ" in run.reason

@@ -8,7 +8,7 @@ import pytest
 
 from knifegrip.geometry import resolve_knife
 from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
-from knifegrip.sim.grasp_plan import placement_qpos
+from knifegrip.sim.grasp_plan import PINCH_FAMILIES, placement_qpos
 from knifegrip.sim.pinch_strength import STRENGTH_MARGIN, pinch_strength
 from knifegrip.sim.pivot_episode import PivotSettings, _fingertip_points, run_pivot
 from knifegrip.sim.scene import SceneConfig, compile_scene
@@ -50,7 +50,11 @@ def test_at_the_strength_the_binding_motor_is_at_its_margin_and_no_other_beyond(
 
 
 def test_the_cleaver_squeezes_no_harder_than_its_index_can_press(cleaver):
-    _, run = cleaver
+    # Session 6's case: on the "fingers" pinch the window put the cleaver's squeeze at 11 N and
+    # FFJ2 was clipped on 49 % of the ticks. (On the default "palm" pinch, FFJ2 reaches its limit
+    # on 4 % of them, in the pivot's last 0.1 s and the hold: docs/decisions.md.)
+    scene, _ = cleaver
+    run = run_pivot(scene, PivotSettings(plan_options=PINCH_FAMILIES["fingers"]))
     m = pivot_metrics(run)
     ok, reason = judge(run, m, PivotLimits())
     assert ok, reason

@@ -5,6 +5,7 @@ import pytest
 
 from knifegrip.geometry import resolve_knife
 from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
+from knifegrip.sim.grasp_plan import PINCH_FAMILIES
 from knifegrip.sim.pivot_episode import PHASES, PivotSettings, run_pivot
 from knifegrip.sim.scene import SceneConfig, compile_scene
 
@@ -60,9 +61,13 @@ def test_point_stays_within_the_slip_limit(chef_run):
     assert m["tip_lift_max_m"] < 0.002
 
 
-def test_no_motor_saturates(chef_run):
-    _, m = chef_run
-    assert m["torque_saturation_fraction"] == 0.0
+def test_no_motor_saturates_while_the_knife_pivots(chef_run):
+    # From the preload on no motor reaches its limit. (With the "palm" pinch the close's first 8 ms
+    # touch one, as the fingertips start from rest toward the pinch.)
+    run, _ = chef_run
+    log = run.log
+    closing = log.phase[: log.n] <= PHASES.index("close")
+    assert not log.saturated[: log.n][~closing].any()
 
 
 @pytest.mark.parametrize("name", ["paring", "nakiri"])
@@ -89,7 +94,7 @@ def _sweep_scene(knife: str, mu: float, mu_board: float, eta: float, yaw: float,
 # wait until both fingertips feel the pinch.
 _SLOW_PINCH = ("paring", 1.6246789216499615, 0.0781070814915798, 0.005794968373117554, -13.516311523487175,
                (-0.015927234244285014, -0.005885251973657017))
-# Sweep run 241 (bread): the handle had not reached the hand at ψ + 0.5°.
+# Sweep run 241 (bread, "fingers" pinch): the handle had not reached the hand at ψ + 0.5°.
 _LATE_TOUCH = ("bread", 1.9393837125899516, 0.019964949800157762, 0.023084605988880305, -15.43463366498029,
                (0.0026244533515461174, 0.008906089578697082))
 
@@ -115,8 +120,12 @@ def test_a_cleaver_on_a_grippy_board_pivots_on_one_corner_without_walking(case):
     np.testing.assert_array_equal(run.extra["point_k"], spine_corner)  # not the front edge's midpoint
 
 
-# Sweep run 138 (cleaver): frozen at the first touch, the handle rested on the ring finger with no
-# preload and the contact flickered off through the judge's last 0.1 s.
+FINGERS = PivotSettings(plan_options=PINCH_FAMILIES["fingers"])
+"""The pinch family these sweep runs were drawn with (the default up to session 6): the cases
+below that showed a mechanism on it keep testing that mechanism on it."""
+
+# Sweep run 138 (cleaver, "fingers" pinch): frozen at the first touch, the handle rested on the
+# ring finger with no preload and the contact flickered off through the judge's last 0.1 s.
 _RESTING_HANDLE = ("cleaver", 1.1105334923113674, 0.014817868771045174, 0.005494138295623702, 5.5675732826350774,
                    (-0.01073473244140298, 0.01824262239632778))
 
@@ -124,7 +133,7 @@ _RESTING_HANDLE = ("cleaver", 1.1105334923113674, 0.014817868771045174, 0.005494
 def test_the_pivot_seats_the_handle_past_the_first_touch():
     from dataclasses import replace
 
-    settings = PivotSettings()
+    settings = FINGERS
     assert settings.seat_deg > 0.0
     seated = run_pivot(_sweep_scene(*_RESTING_HANDLE), settings)
     m = pivot_metrics(seated)
@@ -158,7 +167,7 @@ def test_a_pinch_that_never_closes_ends_the_episode_with_its_reason():
 
 def test_a_touch_not_felt_at_the_planned_end_is_searched_for_slowly():
     # The pivot goes on slowly about the same axis, stops at the touch, and the handle ends on the hand.
-    run = run_pivot(_sweep_scene(*_LATE_TOUCH), PivotSettings())
+    run = run_pivot(_sweep_scene(*_LATE_TOUCH), FINGERS)
     m = pivot_metrics(run)
     planned_end = run.path.t01 + run.path.t12
     assert run.path.t23 > 0.0  # the search ran

@@ -78,10 +78,13 @@ def test_present_reaches_the_cutting_ready_pose_and_the_hold_keeps_it(chef_phase
     assert hold.t_end - hold.t_start >= 2.0 - 1e-9
     assert grasp.metrics["hold_drift_m"] < 0.005 and grasp.metrics["hold_drift_deg"] < 3.0  # issue 4
     assert grasp.metrics["min_board_gap_m"] >= 0.10
-    assert grasp.success and grasp.grasp_type == "fallback pinch-wrap"
-    # held by the pinch and the wrapped fingers (no palm: not the issue's power grasp)
-    fingers = {n[5:7] for n in grasp.metrics["power_grasp_links"]}
-    assert {"th", "ff"} <= fingers and len(fingers & {"mf", "rf", "lf"}) >= 2
+    # issue 4's power grasp: the palm (its little-finger edge, on the chef) and all five digits
+    # hold the handle at the end of phase 5, the thumb opposing the index across it
+    assert grasp.success and grasp.grasp_type == "power"
+    assert grasp.metrics["grasp_route"] == "pinch kept, fingers 3-5 and palm wrapped"
+    assert grasp.metrics["grasp_shape"] == "palm and 5 digits (th ff mf rf lf)"
+    links = set(grasp.metrics["power_grasp_links"])
+    assert "rh_C_lfmetacarpal" in links and {"rh_C_thdistal", "rh_C_ffdistal"} <= links
 
 
 def test_present_turn_ends_cutting_ready_and_spares_the_pinch_line():
@@ -196,26 +199,23 @@ def test_the_time_series_holds_phase_two_after_phase_one(chef_phase2, tmp_path):
     assert contact_timeline(ts) is not None
 
 
-def test_a_release_that_holds_goes_on_to_reorient_and_is_undone_when_that_loses_the_knife():
-    # Sweep run 73 of sweeps/paper_ranges_all.toml (bread): with thumb and index open, the middle
-    # fingertip and the open thumb keep the knife against the board, so the release holds and the
-    # paper's reorient (III-C) starts; the handle lies ~100 mm from the palm, nothing encloses it,
-    # and the turning palm leaves it. The episode undoes the attempt and carries on from the caged
-    # state on the fallback, holding the knife. Judged only by the knife's hold in the palm
-    # (release_still_m=None): since session 6's phase 1 the knife there also slides 5.0 mm on the
-    # board as thumb and index open, just past the default 5 mm stillness bound of issue 4.
-    scenario = Scenario(knife="bread", mu=1.8587512298120872, mu_board=0.09038963935874961, eta=0.009393520975919273,
-                        knife_yaw_deg=-4.943756504884744, knife_offset_m=(-0.0017443166603832334, 0.015667416158676655))
+def test_a_release_that_holds_goes_on_to_reorient_and_is_undone_when_that_moves_the_knife():
+    # The utility knife at the defaults: with thumb and index open, the palm and fingers 3-5 keep
+    # the knife (0.9 mm / 2.1° relative to the board), so the paper's reorient (III-C) starts;
+    # fingers 3-5 follow the turning palm on their compliant joint targets instead of keeping
+    # their tips in place, and the knife turns with the hand past issue 4's 5° stillness bound.
+    # The episode undoes the attempt and carries on from the caged state, the pinch kept.
+    scenario = Scenario(knife="utility")
     scene = compile_scene(scenario.scene_config())
     pivot = run_pivot(scene, scenario.pivot_settings())
     assert pivot.success, pivot.reason
-    run = run_power_grasp(scene, pivot, GraspSettings(release_still_m=None), stop_after="grasp")
+    run = run_power_grasp(scene, pivot, GraspSettings(), stop_after="grasp")
     names = [p.name for p in run.phases]
     assert names[names.index("release") + 1] == "reorient"
     reorient = next(p for p in run.phases if p.name == "reorient")
     assert run.release_attempt["held"] and not reorient.success
-    assert "no hand link has touched the knife" in reorient.reason and "restored the caged state" in reorient.reason
+    assert "relative to the board" in reorient.reason and "restored the caged state" in reorient.reason
     assert not run.release_attempt["power"]["formed"]
-    assert run.success and run.grasp_type == "fallback pinch-wrap"
-    # the fallback starts from the caged state: the knife is back in the pinch
-    assert {"rh_C_thdistal", "rh_C_ffdistal"} <= set(run.metrics["power_grasp_links"])
+    # the route carried on from the caged state, pinch kept: the palm and five digits hold it
+    assert run.success and run.grasp_type == "power"
+    assert {"rh_C_thdistal", "rh_C_ffdistal", "rh_C_palm0"} <= set(run.metrics["power_grasp_links"])

@@ -118,7 +118,7 @@ def test_a_full_episode_reports_the_phase_2_metrics_of_issue_4() -> None:
     metrics, phase2 = report["metrics"], report["phase2"]
     names = [p["name"] for p in report["phases"]]
     assert names[:len(PHASES)] == list(PHASES) and names[-4:] == ["tighten", "lift", "present", "hold_present"]
-    assert report["success"] and phase2["grasp_type"] == "fallback pinch-wrap"  # not a power grasp
+    assert report["success"] and phase2["grasp_type"] == "power"  # palm and five digits on the handle
     assert set(PHASE2_METRICS) <= set(metrics) and metrics["disturbance_limits"] is None  # not run: null
     assert "disturbance_limits" not in phase2
     for key in set(PHASE2_METRICS) - {"disturbance_limits"}:
@@ -141,7 +141,7 @@ def test_phases_grasp_stops_once_the_grasp_is_formed() -> None:
     assert report["success"] and report["failure_phase"] is None and set(PHASE2_METRICS) <= set(metrics)
     for key in ("lift_height_m", "hold_drift_m", "hold_drift_deg", "present_pose_error_deg", "disturbance_limits"):
         assert metrics[key] is None, key
-    assert metrics["grasp_type"] == "fallback pinch-wrap"
+    assert metrics["grasp_type"] == "power"
     assert {"rh_C_thdistal", "rh_C_ffdistal"} <= set(metrics["power_grasp_links"])  # the pinch is kept
     assert metrics["phase2_knife_motion_m"] is not None
 

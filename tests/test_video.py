@@ -43,9 +43,11 @@ def test_recorder_changes_nothing_in_the_episode(scene, tmp_path) -> None:
         assert np.array_equal(a[name], b[name], equal_nan=True), name
     assert (watched.success, watched.reason, watched.squeeze) == (plain.success, plain.reason, plain.squeeze)
     assert [(p.name, p.t_start, p.t_end) for p in watched.phases] == [(p.name, p.t_start, p.t_end) for p in plain.phases]
-    # one frame every 0.1 s of simulated time, the first at t = 0
+    # one frame every 0.1 s of simulated time, the first at t = 0, the last at or before the last
+    # tick the recorder saw (within half a step)
     summary = video.summary
-    assert summary.frames == int(np.floor(watched.sim_s * 10 + 0.5))
+    last_tick = float(watched.log.t[watched.log.n - 1])
+    assert summary.frames == int(np.floor((last_tick + scene.model.opt.timestep / 2) * 10)) + 1
     meta, frames = _frames(tmp_path / "short.mp4")
     assert meta["codec"] == "h264" and meta["fps"] == 10 and meta["size"] == (640, 480)
     assert len(frames) == summary.frames

@@ -43,8 +43,33 @@ def _drift_vs_palm(log, rows: np.ndarray) -> tuple[float, float]:
     return moved, turned
 
 
+PALM_LINKS = ("rh_C_palm0", "rh_C_palm1", "rh_C_lfmetacarpal")
+"""The palm's collision geoms. The Shadow Hand's palm is split at the little finger's
+metacarpal joint (LFJ5, which cups the palm): `rh_C_lfmetacarpal` is the palm's ulnar edge, the
+hypothenar, not a phalanx."""
+DIGITS = ("th", "ff", "mf", "rf", "lf")
+
+
 def links_touching(ep, row: int) -> list[str]:
     return [ep.names[k] for k in np.flatnonzero(ep.log.link_force[row] > CONTACT_N)]
+
+
+def links_holding(ep, rows: np.ndarray, share: float = 0.25) -> list[str]:
+    """The links touching the knife on at least `share` of the ticks `rows`: wrapped links
+    chatter (in contact on alternate ticks), so one tick's contacts undercount them."""
+    if not len(rows):
+        return []
+    touching = (ep.log.link_force[rows] > CONTACT_N).mean(axis=0)
+    return [ep.names[k] for k in np.flatnonzero(touching >= share)]
+
+
+def power_grasp_shape(links: list[str]) -> tuple[bool, str]:
+    """Whether `links` make issue 4's power grasp: the palm and at least four digits, the thumb
+    among them, on the handle; and a one-line description."""
+    palm = any(n in PALM_LINKS for n in links)
+    digits = sorted({n[5:7] for n in links if n not in PALM_LINKS and n[5:7] in DIGITS}, key=DIGITS.index)
+    ok = palm and "th" in digits and len(digits) >= 4
+    return ok, f"{'palm' if palm else 'no palm'} and {len(digits)} digits ({' '.join(digits) or 'none'})"
 
 
 def grasp_metrics(ep, board_ref) -> dict:
@@ -71,6 +96,9 @@ def grasp_metrics(ep, board_ref) -> dict:
     grasp = np.concatenate([log.rows(name) for name in ("enclose", "tighten")])
     if len(grasp):  # issue 4: the links touching at the end of phase 5 (the grasp formed)
         out["power_grasp_links"] = links_touching(ep, int(grasp.max()))
+    if getattr(ep, "grasp_shape", None) is not None:
+        out["grasp_shape"] = ep.grasp_shape[1]
+    out["grasp_route"] = getattr(ep, "grasp_route", "")
     for name in ("lift", "present", "hold_present"):
         rows = log.rows(name)
         if len(rows):
@@ -99,4 +127,4 @@ def grasp_metrics(ep, board_ref) -> dict:
     return out
 
 
-__all__ = ["CONTACT_N", "grasp_metrics", "links_touching"]
+__all__ = ["CONTACT_N", "DIGITS", "PALM_LINKS", "grasp_metrics", "links_holding", "links_touching", "power_grasp_shape"]

@@ -2,11 +2,16 @@
 
 The pinch decides both phases. The rule, in order:
 
-1. **Knife orientation in the hand.** The palm faces the board, the antipodal line ℓ runs
-   roughly along the fingers (thumb to index ≈ (0.37, 0.06, 0.93) in the palm frame) and
-   the knife lies across the palm with its point toward the thumb side (≈ (0.93, 0.04, −0.37)):
-   the family whose pivot ends with the handle across fingers 3-5 (grasp_findings.md). The
-   thumb takes whichever side of the handle keeps the palm facing down for the resting face.
+1. **Knife orientation in the hand** (a pinch *family*). The palm faces the board, the
+   antipodal line ℓ runs roughly along the fingers and the knife lies across the palm with its
+   point toward the thumb side. By default ("palm", docs/palm_pinch_search.md) ℓ is the finger
+   axis turned 15° toward the little finger and tilted 10° toward the back of the hand, the
+   knife 15° toward the fingertips, and ℓ crosses the handle near the bolster: the pivot then
+   ends with the butt on the palm or its little-finger edge and the handle across fingers 3-5,
+   where phase 2 wraps them and the palm around it. The earlier family ("fingers", ℓ ≈ (0.37,
+   0.06, 0.93), knife ≈ (0.93, 0.04, −0.37), grasp_findings.md) ends with the handle under the
+   proximal phalanges, 21-35 mm from the palm. The thumb takes whichever side of the handle
+   keeps the palm facing down for the resting face.
 2. **Section angle.** Pointed knives rest rolled onto their edge, which lowers the handle's
    edge side; an antipodal pair across the height would put the lower fingertip into the
    board. The contacts are the two opposite points of the handle's section (central symmetry
@@ -30,13 +35,20 @@ from knifegrip.sim.placement import NOMINAL_FINGERS, PLACEMENT_JOINTS, Placement
 from knifegrip.sim.scene import Scene
 from knifegrip.sim.shadow_hand import FINGERTIPS
 
-LINE_IN_PALM = np.array([0.37, 0.06, 0.93])
-"""Thumb-to-index direction of ℓ in the palm frame (grasp_findings.md, best candidate)."""
-POINT_IN_PALM = np.array([0.93, 0.04, -0.37])
+LINE_IN_PALM = np.array([-0.2549, 0.1736, 0.9513])
+"""Thumb-to-index direction of ℓ in the palm frame ("palm" family, docs/palm_pinch_search.md:
+its B20, the one of 40 variants whose phase 1 passed on all seven built-in knives)."""
+POINT_IN_PALM = np.array([0.9659, 0.0, 0.2588])
 """The knife's axis (butt to point) in the palm frame."""
+BEHIND_HEEL_CANDIDATES = (0.20, 0.15, 0.25, 0.35)
+"""Where ℓ may cross the handle, as fractions of the handle's length behind the heel: near the
+bolster, so that enough handle lies behind the pinch to reach the palm."""
 
-BEHIND_HEEL_CANDIDATES = (0.35, 0.30, 0.40, 0.25, 0.45, 0.20, 0.50)
-"""Where ℓ may cross the handle, as fractions of the handle's length behind the heel."""
+FINGERS_LINE_IN_PALM = np.array([0.37, 0.06, 0.93])
+"""ℓ of the "fingers" family (grasp_findings.md's best kinematic candidate; the default up to
+session 6)."""
+FINGERS_POINT_IN_PALM = np.array([0.93, 0.04, -0.37])
+FINGERS_CANDIDATES = (0.35, 0.30, 0.40, 0.25, 0.45, 0.20, 0.50)
 PSI_RANGE = (np.radians(25.0), np.radians(75.0))
 MIN_KNIFE_CLEARANCE = 0.005
 """Non-pinching hand links to the knife at the pinch [m] (findings: 1.9 mm touched under torsion)."""
@@ -52,6 +64,15 @@ BACKOFF = 0.012
 """Pre-grasp: fingertips this far outside the handle along the contact normals [m]."""
 LIFT = 0.06
 """Above-grasp: hand this far above the pre-grasp [m]."""
+
+
+PINCH_FAMILIES: dict[str, dict] = {
+    "palm": {},
+    "fingers": {"line_in_palm": FINGERS_LINE_IN_PALM, "point_in_palm": FINGERS_POINT_IN_PALM,
+                "candidates": FINGERS_CANDIDATES},
+}
+"""`plan_grasp` keywords of each named pinch family (module docstring, rule 1); "palm" is the
+planner's default."""
 
 
 class GraspPlanError(KnifegripError):
@@ -249,4 +270,4 @@ def placement_qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) ->
     return qpos
 
 
-__all__ = ["GraspPlan", "GraspPlanError", "plan_grasp", "palm_rotation_for", "level_pinch", "placement_qpos"]
+__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "plan_grasp", "palm_rotation_for", "level_pinch", "placement_qpos"]

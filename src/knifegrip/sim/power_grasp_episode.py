@@ -42,6 +42,7 @@ from knifegrip.control.wrap import WrapCloser, WrapJoint, WrapSettings
 from knifegrip.geometry import handle_end, mass_properties, point_p0
 from knifegrip.geometry.fixed_order import cross, mat3_vec, rotation_angle_deg
 from knifegrip.sim.grasp_log import GraspLog
+from knifegrip.sim.grasp_metrics import links_holding, power_grasp_shape
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
 from knifegrip.planning.power_grasp import aligned_palm_rotation
 from knifegrip.sim.poses import TurnAbout, still
@@ -51,6 +52,8 @@ from knifegrip.sim.shadow_hand import HAND_JOINTS
 
 PHASES2 = ("wrap", "cage", "release", "reorient", "enclose", "tighten", "lift", "present", "hold_present")
 WRAP_FINGERS = ("mf", "rf", "lf")
+HOLDING_TICKS = 50
+"""The grasp's links are those touching on a quarter of the phase's last 50 ticks (0.1 s)."""
 LEFT_HAND_S = 0.1
 """With no hand link touching the knife for this long [s], it has left the hand."""
 _LINKS = {"mf": ("proximal", "middle", "distal"), "rf": ("proximal", "middle", "distal"),
@@ -305,6 +308,10 @@ class _Episode:
         if settings.arm_kd is not None:
             self.arm.set_damping([settings.arm_kd] * 6)
         self.hand_mode = "pinch"  # or "joints"
+        self.grasp_route = ""
+        """How a power grasp was reached (empty: none was)."""
+        self.grasp_shape: tuple[bool, str] | None = None
+        """`power_grasp_shape` of the links holding the knife at the end of phase 5."""
         self.release_from: np.ndarray | None = None
         """Hand posture the release opened thumb and index from (the enclose closes back through it)."""
         self._spec = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -585,6 +592,7 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
             attempt["power"] = _reorient_and_enclose(ep)
             if attempt["power"]["formed"]:
                 grasp_type = "power"
+                ep.grasp_route = "paper: release, reorient about p5, enclose"
         if grasp_type != "power":
             ep.restore(snap)
             ep.phases[-1].reason += f"; restored the caged state at t = {ep.data.time:.3f} s, fallback: pinch and wrap kept"
@@ -610,6 +618,13 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
 
     if not ep.run_phase("tighten", hold_target, tightened, s.tighten + 0.5, on_board):
         return fail(ep.phases[-1].reason)
+    if grasp_type != "power":
+        # the pinch kept, fingers 3-5 wrapped: a power grasp if the palm and four digits hold it
+        ep.grasp_shape = power_grasp_shape(links_holding(ep, ep.log.rows("tighten")[-HOLDING_TICKS:]))
+        if ep.grasp_shape[0]:
+            grasp_type = "power"
+            ep.grasp_route = "pinch kept, fingers 3-5 and palm wrapped"
+        ep.phases[-1].reason += f"; {ep.grasp_shape[1]} on the handle"
     if stop_after == "grasp":
         return GraspRun(True, "", grasp_type, ep.phases, ep.log, _metrics(ep, board_ref), attempt, ep)
 
@@ -832,16 +847,11 @@ def _reorient_and_enclose(ep: _Episode) -> dict:
     if not ep.run_phase("enclose", lambda t: ep.palm_target, enclosed, s.enclose_timeout, still):
         out["reason"] = "enclose: " + ep.phases[-1].reason
         return out
-    links = [ep.names[k] for k in np.flatnonzero(ep.reading.tactile_normal_force > 0)]
-    fingers = {f for f in ("th", "ff", "mf", "rf", "lf") if any(n.startswith(f"rh_C_{f}") for n in links)}
-    palm = any(n.startswith("rh_C_palm") for n in links)
+    links = links_holding(ep, ep.log.rows("enclose")[-HOLDING_TICKS:])
     out["links"] = links
-    if palm and "th" in fingers and len(fingers) >= 4:
-        out["formed"] = True
-        out["reason"] = "power grasp: palm and " + ", ".join(sorted(fingers))
-    else:
-        out["reason"] = (f"no power grasp: {'the palm and ' if palm else 'no palm; '}"
-                         f"{len(fingers)} fingers ({', '.join(sorted(fingers)) or 'none'}) touch the handle")
+    out["formed"], shape = power_grasp_shape(links)
+    out["reason"] = ("power grasp: " if out["formed"] else "no power grasp: ") + shape + " on the handle"
+    if not out["formed"]:
         ep.phases[-1].success = False
         ep.phases[-1].reason = out["reason"]
     return out
