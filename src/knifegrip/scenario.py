@@ -34,7 +34,6 @@ from knifegrip.geometry import KnifeSpec, handle_end, point_p0, resolve_knife
 from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.report.render import DEFAULT_CAMERA
 from knifegrip.sim.contact import ContactSettings
-from knifegrip.sim.grasp_plan import PINCH_FAMILIES
 from knifegrip.sim.pivot_episode import PivotSettings, PivotTiming
 from knifegrip.sim.power_grasp_episode import GraspSettings
 from knifegrip.sim.scene import BoardGeometry, Camera, SceneConfig
@@ -42,6 +41,9 @@ from knifegrip.sim.scene import BoardGeometry, Camera, SceneConfig
 _TIMING, _FINGERS, _ARM = PivotTiming(), FingerGains(), ArmControllerConfig()
 _PIVOT, _LIMITS, _CONTACT = PivotSettings(), PivotLimits(), ContactSettings()
 _GRASP = GraspSettings()
+
+PINCH_ORDER = {"auto": ("palm", "fingers"), "palm": ("palm",), "fingers": ("fingers",)}
+"""The pinch families `pivot.pinch_family` lets the planner try, in order."""
 
 BOARD_MARGIN_M = 0.01
 """Closest the knife's footprint may come to the board's edge [m]."""
@@ -163,10 +165,11 @@ class PivotScenario(_Section):
     """Least integral gain of that steering [1/s]."""
     seat_deg: Annotated[float, Field(ge=0, le=5)] = _PIVOT.seat_deg
     """How much further the pivot turns after the hand first feels the handle, before it freezes [deg]."""
-    pinch_family: Literal["palm", "fingers"] = "palm"
+    pinch_family: Literal["auto", "palm", "fingers"] = "auto"
     """Where the pivot leaves the handle (`knifegrip.sim.grasp_plan.PINCH_FAMILIES`): on the
-    palm or its little-finger edge ("palm") or under the proximal phalanges of fingers 3-5
-    ("fingers", the default up to session 6)."""
+    palm or its little-finger edge ("palm"), under the proximal phalanges of fingers 3-5
+    ("fingers", the only one up to session 6), or "palm" where a pinch of it fits and else
+    "fingers" ("auto")."""
 
 
 class GraspScenario(_Section):
@@ -299,7 +302,7 @@ class Scenario(_Section):
                              behind_heel_fraction=self.pivot.behind_heel_fraction, kappa=self.pivot.kappa,
                              steer_kp=self.pivot.steer_kp, steer_ki_per_newton=self.pivot.steer_ki_per_newton,
                              steer_ki_min=self.pivot.steer_ki_min, seat_deg=self.pivot.seat_deg,
-                             plan_options=PINCH_FAMILIES[self.pivot.pinch_family] or None,
+                             pinch_families=PINCH_ORDER[self.pivot.pinch_family],
                              timing=self.timing.to_timing(), finger_gains=self.fingers.to_gains(),
                              arm=self.arm.to_config())
 

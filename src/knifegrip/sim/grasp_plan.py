@@ -23,7 +23,7 @@ The pinch decides both phases. The rule, in order:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -94,6 +94,8 @@ class GraspPlan:
     geometry: PivotGeometry
     palm_rotation: np.ndarray
     """Requested palm orientation at the pinch (world)."""
+    family: str = "palm"
+    """The pinch family it was planned in (`PINCH_FAMILIES`), "custom" for explicit keywords."""
 
     def summary(self) -> dict:
         return {
@@ -108,6 +110,7 @@ class GraspPlan:
             "psi_stop_geom": self.geometry.stop_geom,
             "clearance_m": self.geometry.start_clearance,
             "reach_margin_m": self.geometry.reach_margin,
+            "family": self.family,
         }
 
 
@@ -216,6 +219,28 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
     raise GraspPlanError("no pinch passes the kinematic checks: " + "; ".join(failures) + ".")
 
 
+def plan_grasp_in_families(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_qpos: np.ndarray,
+                           arm_start: np.ndarray, families: tuple[str, ...] = ("palm", "fingers"), *,
+                           behind_heel_fraction: float | None = None) -> GraspPlan:
+    """`plan_grasp` in each family of `families` in turn (`PINCH_FAMILIES`); the first that
+    plans is taken. "palm" first: its pivot ends where phase 2 wraps a power grasp; "fingers"
+    fits handles that "palm" cannot (random knives: 11 of 24 had no "palm" pinch).
+
+    Raises:
+        GraspPlanError: no family plans, with each family's failures.
+    """
+    failures = []
+    for name in families:
+        try:
+            plan = plan_grasp(scene, knife_pos, knife_rot, home_qpos, arm_start,
+                              behind_heel_fraction=behind_heel_fraction, **PINCH_FAMILIES[name])
+        except GraspPlanError as exc:
+            failures.append(f"{name} family: {str(exc).removeprefix('no pinch passes the kinematic checks: ').rstrip('.')}")
+            continue
+        return replace(plan, family=name)
+    raise GraspPlanError("no pinch passes the kinematic checks: " + "; ".join(failures) + ".")
+
+
 def _solve_offset(solver: PlacementSolver, targets, moved, palm_rot: np.ndarray, start: Placement,
                   steps: int = 4) -> Placement:
     """The posture for the contacts `targets` moved by `moved(p, n, 1)`, started from `start`.
@@ -270,4 +295,4 @@ def placement_qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) ->
     return qpos
 
 
-__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "plan_grasp", "palm_rotation_for", "level_pinch", "placement_qpos"]
+__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "plan_grasp", "plan_grasp_in_families", "palm_rotation_for", "level_pinch", "placement_qpos"]

@@ -42,7 +42,7 @@ from knifegrip.planning.pivot_point import choose_pivot_point
 from knifegrip.planning.pivot_path import PivotPath, plan_pivot
 from knifegrip.planning.timing import quintic_profile
 from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, plan_grasp
+from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, plan_grasp, plan_grasp_in_families
 from knifegrip.sim.pinch_strength import pinch_strength
 from knifegrip.sim.placement import Placement, cap_point
 from knifegrip.sim.scene import Scene
@@ -111,9 +111,11 @@ class PivotSettings:
     psi_overshoot_deg: float = 0.5
     """How far past the handle's first touch of the hand the path goes [deg]."""
     behind_heel_fraction: float | None = None
+    pinch_families: tuple[str, ...] = ("palm", "fingers")
+    """The pinch families the planner tries, in order (`knifegrip.sim.grasp_plan.PINCH_FAMILIES`)."""
     plan_options: Mapping[str, Any] | None = None
-    """Extra keywords for `plan_grasp` (the pinch family: line_in_palm, point_in_palm, posture,
-    candidates, max_palm_gap, align_line); None: the planner's defaults."""
+    """Keywords for `plan_grasp` (one pinch family: line_in_palm, point_in_palm, posture,
+    candidates, max_palm_gap, align_line) in place of `pinch_families`; None: those."""
     timing: PivotTiming = field(default_factory=PivotTiming)
     finger_gains: FingerGains = field(default_factory=FingerGains)
     arm: ArmControllerConfig = field(default_factory=ArmControllerConfig)
@@ -335,9 +337,14 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 # K0 from vision; plan the pinch, the squeeze and the path before anything moves.
                 k_pos, k_rot = reading.knife_pos.copy(), reading.knife_rot.copy()
                 try:
-                    plan = plan_grasp(scene, k_pos, k_rot, data.qpos.copy(), reading.arm_q.copy(),
-                                      behind_heel_fraction=settings.behind_heel_fraction,
-                                      **dict(settings.plan_options or {}))
+                    if settings.plan_options is not None:
+                        plan = replace(plan_grasp(scene, k_pos, k_rot, data.qpos.copy(), reading.arm_q.copy(),
+                                                  behind_heel_fraction=settings.behind_heel_fraction,
+                                                  **dict(settings.plan_options)), family="custom")
+                    else:
+                        plan = plan_grasp_in_families(scene, k_pos, k_rot, data.qpos.copy(), reading.arm_q.copy(),
+                                                      settings.pinch_families,
+                                                      behind_heel_fraction=settings.behind_heel_fraction)
                 except GraspPlanError as exc:
                     # No pinch realises the strategy on this knife and hand: like an empty squeeze
                     # window, a verdict on the strategy, made before anything moves.
