@@ -25,7 +25,18 @@ def _pin_report():
 
 
 def _copy(args):
-    return [np.array(a, copy=True, order="K") if isinstance(a, np.ndarray) else a for a in args]
+    """Copies of the array arguments, inside tuples too (a kernel's argument tuples)."""
+    return [tuple(_copy(a)) if isinstance(a, tuple) else np.array(a, copy=True, order="K")
+            if isinstance(a, np.ndarray) else a for a in args]
+
+
+def _arrays(args):
+    """The array arguments, those inside tuples included, in order."""
+    for a in args:
+        if isinstance(a, tuple):
+            yield from _arrays(a)
+        elif isinstance(a, np.ndarray):
+            yield a
 
 
 def _same_result(fn, args) -> bool:
@@ -35,13 +46,15 @@ def _same_result(fn, args) -> bool:
     got, expected = _kernels.compile_tree(fn)(*a), fn(*b)
     if not (got == expected or (isinstance(got, float) and math.isnan(got) and math.isnan(expected))):
         return False
-    return all(x.tobytes() == y.tobytes() for x, y in zip(a, b) if isinstance(x, np.ndarray))
+    return all(x.tobytes() == y.tobytes() for x, y in zip(_arrays(a), _arrays(b)))
 
 
 def _randomised(args, rng):
-    """`args` with every float array's entries drawn at random (integer arrays, the indices, kept)."""
-    return [rng.standard_normal(a.shape) * 10.0 ** rng.integers(-3, 3) if isinstance(a, np.ndarray)
-            and a.dtype == np.float64 else a for a in args]
+    """`args` with every float array's entries drawn at random (integer arrays, the indices, kept),
+    inside tuples too."""
+    return [tuple(_randomised(a, rng)) if isinstance(a, tuple) else rng.standard_normal(a.shape)
+            * 10.0 ** rng.integers(-3, 3) if isinstance(a, np.ndarray) and a.dtype == np.float64 else a
+            for a in args]
 
 
 def test_pow_is_libm_pow_not_a_product():
@@ -170,7 +183,9 @@ def checked():
 
 
 KERNELS = ("_read", "evaluate_sensed_state", "_arm_tick", "_pinch_tick", "_motor_ctrl", "_group_sums",
-           "_solve", "_turn_about", "_carried", "_drift", "_tip", "_log_row")
+           "_solve", "_turn_about_at", "_drift", "_tip", "_end_tick", "_board_gap", "_carried_pinch_tick",
+           "_pivot_log_row")
+"""The kernels the default episode calls (phase 2's `_carried` runs inside `_carried_pinch_tick`)."""
 
 
 def test_every_kernel_of_the_loop_ran(checked):

@@ -99,10 +99,13 @@ _llvm_binding.load_library_permanently(mujoco_c.LIBRARY)
 
 def _c_args(context, builder, types_, values):
     """LLVM arguments for a C call: addresses (ints) -> void*, float arrays -> double* (their
-    data), None -> NULL, other ints -> int."""
+    data), None -> NULL, floats -> double, other ints -> int."""
     out, kinds = [], []
     for ty, v in zip(types_, values):
-        if isinstance(ty, nt.Array):
+        if isinstance(ty, nt.Float):
+            kinds.append(ir.DoubleType())
+            out.append(v)
+        elif isinstance(ty, nt.Array):
             out.append(context.make_array(ty)(context, builder, v).data)
             kinds.append(ir.DoubleType().as_pointer())
         elif isinstance(ty, nt.NoneType):
@@ -117,9 +120,10 @@ def _c_args(context, builder, types_, values):
     return out, kinds
 
 
-def _c_function(name: str, arity: int, arrays_only: bool = False):
+def _c_function(name: str, arity: int, arrays_only: bool = False, returns_float: bool = False):
     """An intrinsic calling the C function `name` with the kernel's `arity` arguments (see
-    `_c_args`; `arrays_only`: every argument is a float array, the mju_ functions)."""
+    `_c_args`; `arrays_only`: every argument is a float array, the mju_ functions;
+    `returns_float`: it returns an mjtNum, else nothing)."""
 
     def typed(args):
         def codegen(context, builder, signature, llargs):
@@ -130,11 +134,12 @@ def _c_function(name: str, arity: int, arrays_only: bool = False):
                 vals, kinds = _c_args(context, builder, signature.args, llargs)
             fn = builder.module.globals.get(name)
             if fn is None:
-                fn = ir.Function(builder.module, ir.FunctionType(ir.VoidType(), kinds), name=name)
-            builder.call(fn, vals)
-            return context.get_dummy_value()
+                result = ir.DoubleType() if returns_float else ir.VoidType()
+                fn = ir.Function(builder.module, ir.FunctionType(result, kinds), name=name)
+            value = builder.call(fn, vals)
+            return value if returns_float else context.get_dummy_value()
 
-        return nt.void(*args), codegen
+        return (nt.float64 if returns_float else nt.void)(*args), codegen
 
     params = ", ".join(f"a{i}" for i in range(arity))  # intrinsics take no *args: one of this arity
     scope = {"typed": typed}
@@ -143,4 +148,5 @@ def _c_function(name: str, arity: int, arrays_only: bool = False):
 
 
 for _name, _arity in mujoco_c.ARITY.items():
-    _OVERRIDES[_name] = _c_function(_name, _arity, arrays_only=_name.startswith("mju_"))
+    _OVERRIDES[_name] = _c_function(_name, _arity, arrays_only=_name.startswith("mju_"),
+                                    returns_float=_name in mujoco_c.RETURNS_FLOAT)

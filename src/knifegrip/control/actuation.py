@@ -151,9 +151,16 @@ class ActuatorMap:
         """
         arm_tau, hand_tau = self._checked(arm_tau, hand_tau)
         ctrl, saturated = np.zeros(self.nu), np.empty(self.n_motors, dtype=bool)
-        self._kernel(arm_tau, hand_tau, self.source, self.coupled_motor, self.coupled_source, self.scale, self.low,
-                     self.high, self.motor_ids, ctrl, saturated)
+        self._kernel(*self.ctrl_arguments(arm_tau, hand_tau, ctrl, saturated))
         return ctrl, saturated
+
+    def ctrl_arguments(self, arm_tau: np.ndarray, hand_tau: np.ndarray, ctrl: np.ndarray,
+                       saturated: np.ndarray) -> tuple:
+        """The arguments of `_motor_ctrl`: `ctrl` as `ctrl` returns it into `ctrl` (nu,: zeros
+        outside the map) and the mask into `saturated` (n_motors, bool), the torques not checked.
+        For a caller that runs `_motor_ctrl` inside its own kernel on buffers of these shapes."""
+        return (arm_tau, hand_tau, self.source, self.coupled_motor, self.coupled_source, self.scale, self.low,
+                self.high, self.motor_ids, ctrl, saturated)
 
     def _checked(self, arm_tau, hand_tau) -> tuple[np.ndarray, np.ndarray]:
         """The torques as float arrays of the map's shapes (ParameterError otherwise)."""

@@ -295,25 +295,34 @@ class ArmController:
         # One call of `_arm_tick` (compiled, knifegrip.jit): the sensed state into the private
         # model, MuJoCo's pipeline, quaternions, Jacobians and M (its C functions, by address),
         # then the law, its products in a fixed order.
+        tau = np.empty(6)
+        if not self._tick(*self.tick_arguments(reading, target, tau)):
+            self.singular_torques(reading, tau)
+        return tau
+
+    def tick_arguments(self, reading: Reading, target: PoseTarget, tau: np.ndarray) -> tuple:
+        """The arguments of `_arm_tick` for this tick, tau_a into `tau` (6,); the tick's time is
+        kept for the next one's integral step. For a caller that runs `_arm_tick` inside its
+        own kernel; `singular_torques` when it returns False."""
         rot_d = target.rotation
         if not (rot_d.dtype == np.float64 and rot_d.flags.c_contiguous):
             rot_d = np.ascontiguousarray(rot_d, dtype=float)
         integrate = self._last_time is not None
         dt = reading.time - self._last_time if integrate else 0.0
         self._last_time = reading.time
-        tau = np.empty(6)
-        if not self._tick(*self._private, reading.arm_q, reading.arm_qd, reading.hand_q, reading.hand_qd,
-                          reading.ft_force, reading.ft_torque, rot_d.reshape(9), target.position,
-                          target.linear_velocity, target.angular_velocity, target.linear_acceleration,
-                          target.angular_acceleration, self._jacs, self._mass, self._quats, self._gains,
-                          self._integral, integrate, dt, self._limit, self._reg, self._work, self._gram, self._error,
-                          self._error_dot, tau):
-            # singular with pinv_damping = 0: the Moore-Penrose solution, then the same torques
-            d = self._data
-            qacc = np.linalg.lstsq(self._jac[:, self._arm], self._work[0], rcond=None)[0]
-            self._torque(qacc, self._arm, self._mass, d.qfrc_bias, d.qfrc_passive, self.config.load == "sensor",
-                         d.site_xmat[self._ft_site], reading.ft_force, reading.ft_torque, self._jac_s, self._work, tau)
-        return tau
+        return (*self._private, reading.arm_q, reading.arm_qd, reading.hand_q, reading.hand_qd, reading.ft_force,
+                reading.ft_torque, rot_d.reshape(9), target.position, target.linear_velocity, target.angular_velocity,
+                target.linear_acceleration, target.angular_acceleration, self._jacs, self._mass, self._quats,
+                self._gains, self._integral, integrate, dt, self._limit, self._reg, self._work, self._gram,
+                self._error, self._error_dot, tau)
+
+    def singular_torques(self, reading: Reading, tau: np.ndarray) -> None:
+        """tau_a into `tau` after `_arm_tick` found J_a J_a^T singular (pinv_damping = 0): the
+        Moore-Penrose solution, then the same torques."""
+        d = self._data
+        qacc = np.linalg.lstsq(self._jac[:, self._arm], self._work[0], rcond=None)[0]
+        self._torque(qacc, self._arm, self._mass, d.qfrc_bias, d.qfrc_passive, self.config.load == "sensor",
+                     d.site_xmat[self._ft_site], reading.ft_force, reading.ft_torque, self._jac_s, self._work, tau)
 
     def _load(self, reading: Reading) -> None:
         load_sensed_state(self._model, self._data, self._layout, reading)

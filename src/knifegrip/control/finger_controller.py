@@ -140,7 +140,6 @@ class PinchController:
         self._tick = jit.compiled(_pinch_tick)
         d = robot.data
         self._private = (robot.model._address, d._address, d.xpos, d.xmat, d.qvel, d.qfrc_bias)
-        self.last_points: tuple[np.ndarray, np.ndarray] = (np.zeros(3), np.zeros(3))
         self.last_thumb_force = 0.0
 
     def reset_integrators(self) -> None:
@@ -151,24 +150,34 @@ class PinchController:
         """Hand joint torques (all hand joints, followers included) for one tick."""
         # One call of `_pinch_tick` (compiled, knifegrip.jit): the fingertips' points and
         # Jacobians (MuJoCo's mj_jac, by address), then the law, products in a fixed order.
-        robot = self._robot
         if not robot_updated:
-            robot.update(reading)
+            self._robot.update(reading)
+        tau = np.empty(self._n_hand)
+        c = command
+        self._tick(*self.tick_arguments(reading, (c.thumb_point, c.index_point, c.thumb_velocity, c.index_velocity,
+                                                  c.thumb_feedforward, c.index_feedforward, c.thumb_normal),
+                                        c.thumb_force, tau))
+        return tau
+
+    def tick_arguments(self, reading: Reading, vectors: tuple, thumb_force: float | None, tau: np.ndarray) -> tuple:
+        """The arguments of `_pinch_tick` for this tick (robot model updated), the hand's torques
+        into `tau`; `vectors`: the command's thumb and index points, their velocities, their
+        feed-forwards and the thumb's normal, in that order. The tick's time and the thumb's
+        felt force are kept. For a caller that runs `_pinch_tick` inside its own kernel."""
         dt = 0.0 if self._last_time is None else reading.time - self._last_time
         self._last_time = reading.time
-        points = self._points
         measured = float(reading.tactile_normal_force[self.thumb.tactile_slot])
         self.last_thumb_force = measured
-        force = command.thumb_force
-        tau = np.empty(self._n_hand)
-        self._tick(*self._private, self._tips, self._local, points, self._jacs, self._hand_dof, self._hold_kp,
-                   self._hold_kd, self.hold_ref, reading.hand_q, reading.hand_qd, command.thumb_point,
-                   command.index_point, command.thumb_velocity, command.index_velocity, command.thumb_feedforward,
-                   command.index_feedforward, command.thumb_normal, force is not None,
-                   0.0 if force is None else float(force), measured, self._gain_array(), self._state, dt,
-                   *self._columns, *self._dofs, self._work, tau)
-        self.last_points = (points[0].copy(), points[1].copy())
-        return tau
+        force = thumb_force
+        return (*self._private, self._tips, self._local, self._points, self._jacs, self._hand_dof, self._hold_kp,
+                self._hold_kd, self.hold_ref, reading.hand_q, reading.hand_qd, *vectors, force is not None,
+                0.0 if force is None else float(force), measured, self._gain_array(), self._state, dt,
+                *self._columns, *self._dofs, self._work, tau)
+
+    @property
+    def last_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """The fingertips' controlled points of the last tick (copies)."""
+        return self._points[0].copy(), self._points[1].copy()
 
     def _gain_array(self) -> np.ndarray:
         """The gains as `_pinch_law` reads them, packed again only when `gains` is replaced."""

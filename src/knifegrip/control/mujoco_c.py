@@ -20,19 +20,22 @@ LIBRARY = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmu
 
 MODEL_DATA = ("mj_kinematics", "mj_comPos", "mj_crb", "mj_comVel", "mj_passive")
 """(m, d) functions."""
-WITH_ARRAYS = ("mj_rne", "mj_jac", "mj_jacDot", "mj_jacSite", "mj_fullM")
+WITH_ARRAYS = ("mj_rne", "mj_jac", "mj_jacDot", "mj_jacSite", "mj_fullM", "mj_getState")
 """(m, d, ...) functions with arrays and ints."""
 ARRAYS_ONLY = ("mju_mat2Quat", "mju_subQuat")
+RETURNS_FLOAT = ("mj_geomDistance",)
+"""(m, d, ints, a float, an array) functions that return a float (mjtNum)."""
 
 _lib = ctypes.CDLL(LIBRARY)
-_P, _I = ctypes.c_void_p, ctypes.c_int
+_P, _I, _D = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
 _ARGS = {**{n: [_P, _P] for n in MODEL_DATA}, "mj_rne": [_P, _P, _I, _P], "mj_jac": [_P, _P, _P, _P, _P, _I],
-         "mj_jacDot": [_P, _P, _P, _P, _P, _I], "mj_jacSite": [_P, _P, _P, _P, _I], "mj_fullM": [_P, _P, _P],
-         "mju_mat2Quat": [_P, _P], "mju_subQuat": [_P, _P, _P]}
-"""The C signatures (mujoco.h): pointers and ints."""
+         "mj_jacDot": [_P, _P, _P, _P, _P, _I], "mj_jacSite": [_P, _P, _P, _P, _I], "mj_fullM": [_P, _P, _P], "mj_getState": [_P, _P, _P, _I],
+         "mju_mat2Quat": [_P, _P], "mju_subQuat": [_P, _P, _P], "mj_geomDistance": [_P, _P, _I, _I, _D, _P]}
+"""The C signatures (mujoco.h): pointers, ints and doubles."""
 ARITY = {name: len(args) for name, args in _ARGS.items()}
 for _name, _args in _ARGS.items():
-    getattr(_lib, _name).argtypes, getattr(_lib, _name).restype = _args, None
+    getattr(_lib, _name).argtypes = _args
+    getattr(_lib, _name).restype = _D if _name in RETURNS_FLOAT else None
 
 
 def _a(x: np.ndarray | None) -> int | None:
@@ -79,6 +82,14 @@ def mj_fullM(m: int, d: int, dst: np.ndarray) -> None:  # noqa: N802
     _lib.mj_fullM(m, d, _a(dst))
 
 
+def mj_geomDistance(m: int, d: int, geom1: int, geom2: int, distmax: float, fromto: np.ndarray | None) -> float:  # noqa: N802
+    return _lib.mj_geomDistance(m, d, int(geom1), int(geom2), float(distmax), _a(fromto))
+
+
+def mj_getState(m: int, d: int, state: np.ndarray, sig: int) -> None:  # noqa: N802
+    _lib.mj_getState(m, d, _a(state), int(sig))
+
+
 def mju_mat2Quat(quat: np.ndarray, mat: np.ndarray) -> None:  # noqa: N802
     _lib.mju_mat2Quat(_a(quat), _a(mat))
 
@@ -87,4 +98,4 @@ def mju_subQuat(res: np.ndarray, qa: np.ndarray, qb: np.ndarray) -> None:  # noq
     _lib.mju_subQuat(_a(res), _a(qa), _a(qb))
 
 
-__all__ = [*MODEL_DATA, *WITH_ARRAYS, *ARRAYS_ONLY, "LIBRARY"]
+__all__ = [*MODEL_DATA, *WITH_ARRAYS, *ARRAYS_ONLY, *RETURNS_FLOAT, "LIBRARY"]

@@ -139,13 +139,21 @@ class Sensors:
         self._adr = np.array((layout.force_adr, layout.torque_adr, layout.knife_qpos, layout.knife_dof))
         nq, nv = model.nq, model.nv
         kq, kv = layout.knife_qpos, layout.knife_dof
-        # one buffer per reading: qpos | qvel | F/T | knife rotation | knife angular velocity
-        self._size = nq + nv + 6 + 9 + 3
+        # one buffer per reading: qpos | qvel | F/T | knife rotation | knife angular velocity |
+        # tactile force (n, 3) | tactile point (n, 3) | tactile normal force (n)
+        self._tactile = nq + nv + 6 + 9 + 3
+        self._size = self._tactile + 7 * n
         self._knife_pos = slice(kq, kq + 3)
         self._knife_lin = slice(nq + kv, nq + kv + 3)
         self._ft = nq + nv
         self._rot = self._ft + 6
         self._read, self._nq = jit.compiled(_read), nq
+        # the joints' fields as slices of the buffer (views) when all are runs, else None (gathers)
+        runs = all(isinstance(i, slice) for i in (self._arm_q, self._arm_v, self._hand_q, self._hand_v))
+        self._joint_slices = tuple(slice(i.start + shift, i.stop + shift) for i, shift in zip(
+            (self._arm_q, self._arm_v, self._hand_q, self._hand_v), (0, nq, 0, nq))) if runs else None
+        self._views: tuple = (None, ())
+        """(data, its qpos, qvel and sensordata views): a data's arrays never move."""
         self._no_contacts = (np.zeros((0, 2), dtype=np.int32), np.zeros((0, 9)), np.zeros((0, 3)), np.zeros(0),
                              np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int32))
 
@@ -160,28 +168,34 @@ class Sensors:
         # step, at its start: they lag by one physics step (2 ms), like a real sensor bus.
         # One private buffer per reading, filled by `_read` (compiled, knifegrip.jit); the
         # reading's fields are views of it.
-        n = self._n
-        buf, force, point, normal = np.empty(self._size), np.zeros((n, 3)), np.full((n, 3), np.nan), np.zeros(n)
-        contacts = self._contacts(data)
-        self._read(data.qpos, data.qvel, data.sensordata, self._adr, buf, *contacts, self._slot_table,
-                   self._knife_table, self._sums, force, normal, point)
+        n, tactile = self._n, self._tactile
+        buf = np.empty(self._size)
+        if self._views[0] is not data:
+            self._views = (data, (data.qpos, data.qvel, data.sensordata))
+        self._read(*self._views[1], self._adr, buf, *self._contacts(data), self._slot_table, self._knife_table,
+                   self._sums)
         nq, ft, rot = self._nq, self._ft, self._rot
-        qpos, qvel = buf[:nq], buf[nq:ft]
+        joints = self._joint_slices
+        if joints is None:  # some joints' addresses are no runs: gathered from qpos and qvel
+            qpos, qvel = buf[:nq], buf[nq:ft]
+            joints = (qpos[self._arm_q], qvel[self._arm_v], qpos[self._hand_q], qvel[self._hand_v])
+        else:
+            joints = (buf[joints[0]], buf[joints[1]], buf[joints[2]], buf[joints[3]])
         return Reading(
             time=float(data.time),
-            arm_q=qpos[self._arm_q],
-            arm_qd=qvel[self._arm_v],
-            hand_q=qpos[self._hand_q],
-            hand_qd=qvel[self._hand_v],
+            arm_q=joints[0],
+            arm_qd=joints[1],
+            hand_q=joints[2],
+            hand_qd=joints[3],
             ft_force=buf[ft:ft + 3],
             ft_torque=buf[ft + 3:rot],
-            knife_pos=qpos[self._knife_pos],
+            knife_pos=buf[self._knife_pos],
             knife_rot=buf[rot:rot + 9].reshape(3, 3),
             knife_lin_vel=buf[self._knife_lin],
-            knife_ang_vel=buf[rot + 9:],
-            tactile_force=force,
-            tactile_point=point,
-            tactile_normal_force=normal,
+            knife_ang_vel=buf[rot + 9:tactile],
+            tactile_force=buf[tactile:tactile + 3 * n].reshape(n, 3),
+            tactile_point=buf[tactile + 3 * n:tactile + 6 * n].reshape(n, 3),
+            tactile_normal_force=buf[tactile + 6 * n:],
         )
 
     def _contacts(self, data: mujoco.MjData) -> tuple:
@@ -189,14 +203,15 @@ class Sensors:
         if not data.ncon:
             return self._no_contacts
         c = data.contact
-        return c.geom, c.frame, c.pos, *contact_frame_forces(self._model, data, self._elliptic)
+        return c.geom, c.frame, c.pos, *contact_frame_forces(self._model, data, self._elliptic, c)
 
 
-def contact_frame_forces(model: mujoco.MjModel, data: mujoco.MjData, elliptic: bool) -> tuple:
+def contact_frame_forces(model: mujoco.MjModel, data: mujoco.MjData, elliptic: bool, contacts=None) -> tuple:
     """(forces, address, dim): contact i's force in its own frame is forces[address[i]:][:dim[i]]
     (normal first; zero where address < 0). On elliptic cones these are the efc forces as they
-    are (what mj_contactForce returns there); on other cones mj_contactForce's, one call a contact."""
-    contacts = data.contact
+    are (what mj_contactForce returns there); on other cones mj_contactForce's, one call a contact.
+    `contacts`: `data.contact` if the caller has it already."""
+    contacts = data.contact if contacts is None else contacts
     if elliptic:
         return data.efc_force, contacts.efc_address, contacts.dim
     n = data.ncon
@@ -207,12 +222,21 @@ def contact_frame_forces(model: mujoco.MjModel, data: mujoco.MjData, elliptic: b
     return forces, np.arange(0, 3 * n, 3, dtype=np.int32), np.full(n, 3, dtype=np.int32)
 
 
-def _read(qpos, qvel, sensor, adr, buf, geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums, force,
-          normal, point) -> None:
+def _read(qpos, qvel, sensor, adr, buf, geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums) -> None:
     """A reading into `buf` (qpos | qvel | F/T force, torque | knife rotation, row-major | knife
-    angular velocity, world) and the tactile fields (`tactile_sums`); adr: the F/T sensors'
-    addresses, the knife's qpos and dof addresses."""
-    nq, nv = qpos.shape[0], qvel.shape[0]
+    angular velocity, world | the tactile force (n, 3), point (n, 3, NaN where none) and normal
+    force (n) of `tactile_sums`, n = sums' rows); adr: the F/T sensors' addresses, the knife's
+    qpos and dof addresses."""
+    nq, nv, n = qpos.shape[0], qvel.shape[0], sums.shape[0]
+    tactile = nq + nv + 18
+    force = buf[tactile:tactile + 3 * n].reshape((n, 3))
+    point = buf[tactile + 3 * n:tactile + 6 * n].reshape((n, 3))
+    normal = buf[tactile + 6 * n:tactile + 7 * n]
+    for i in range(3 * n):
+        buf[tactile + i] = 0.0
+        buf[tactile + 3 * n + i] = np.nan
+    for i in range(n):
+        normal[i] = 0.0
     for i in range(nq):
         buf[i] = qpos[i]
     for i in range(nv):

@@ -28,10 +28,11 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from knifegrip import jit
 from knifegrip.control.arm_controller import ArmController, ArmControllerConfig, PoseTarget
 from knifegrip.control.finger_controller import FingerCommand, FingerGains, FingertipPoint, PinchController
 from knifegrip.control.joint_hold import JointHold
-from knifegrip.control.sensing import Reading, as_slice
+from knifegrip.control.sensing import Reading
 from knifegrip.geometry import handle_end, mass_properties, pivot_point_candidates, point_p0
 from knifegrip.geometry import KnifeSpec, Pinch
 from knifegrip.geometry.vec3 import cross3
@@ -289,7 +290,10 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     R1 = np.eye(3)
     x_w = np.array([1.0, 0.0, 0.0])
     palm_id = model.body("rh_palm").id
-    arm_motors, hand_motors = (as_slice(ids) for ids in np.split(wiring.actuators.motor_ids, [6]))
+    arm_ids, hand_ids = (ids.astype(np.int64) for ids in np.split(wiring.actuators.motor_ids, [6]))
+    log_row = jit.compiled(_pivot_log_row)
+    log_rows = (log.t, log.phase, log.R, log.omega, log.f0, log.f1, log.f2, log.tau_arm, log.ctrl_hand, log.saturated,
+                log.thumb_contact, log.index_contact, log.board_contact, log.palm_contact)
     palm0_pos = palm0_rot = None
     palm_path: _PalmPath | None = None
     # Logged angles are computed after the loop, in one batch (scipy rotations cost ~70 us each).
@@ -507,23 +511,11 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
 
         # log (truth for the judge; the controllers never read it)
         forces = truth.forces(data)
-        log.t[tick] = t
-        log.phase[tick] = k_phase
         R = reading.knife_rot
-        log.R[tick] = R
         log.c[tick] = reading.knife_pos + R @ mp.com
-        log.omega[tick] = reading.knife_ang_vel
         log.tip[tick] = reading.knife_pos + R @ point_k
-        log.f0[tick] = forces[0, 2]
-        log.f1[tick] = forces[1]
-        log.f2[tick] = forces[2]
-        log.tau_arm[tick] = ctrl[arm_motors]
-        log.ctrl_hand[tick] = ctrl[hand_motors]
-        log.saturated[tick] = np.count_nonzero(sat) > 0  # = sat.any(), without its Python layer
-        log.thumb_contact[tick] = forces[1] @ forces[1] > 0  # |f| > 0 (norm is sqrt of this dot)
-        log.index_contact[tick] = forces[2] @ forces[2] > 0
-        log.board_contact[tick] = forces[0, 2] > 0
-        log.palm_contact[tick] = bool(truth.hand_geoms)
+        log_row(tick, t, k_phase, R, reading.knife_ang_vel, forces, ctrl, arm_ids, hand_ids, sat,
+                bool(truth.hand_geoms), *log_rows)
         if pinch_ctrl is not None:
             log.thumb_normal[tick] = pinch_ctrl.last_thumb_force
             if cmd is not None and cmd.thumb_force is not None:
@@ -565,6 +557,37 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                "state": {"data": data, "wiring": wiring, "pinch": pinch_ctrl, "arm": arm_ctrl,
                          "command": cmd, "palm_target": target, "truth": truth}},
     )
+
+
+def _pivot_log_row(k, t, phase, R, omega, forces, ctrl, arm_ids, hand_ids, sat, palm_contact, log_t, log_phase, log_R,
+             log_omega, log_f0, log_f1, log_f2, log_tau_arm, log_ctrl_hand, log_saturated, log_thumb_contact,
+             log_index_contact, log_board_contact, log_palm_contact) -> None:
+    """Row k of the log's copies and flags: time, phase, the sensed knife rotation and angular
+    velocity, the judge's forces (board normal, thumb, index; `forces` rows 0-2) and whether
+    each touches (|f|^2 > 0: |f| > 0 to the bit), the arm's and the hand's motors' ctrl,
+    whether a motor saturated, whether another hand link touches (`palm_contact`)."""
+    log_t[k] = t
+    log_phase[k] = phase
+    for i in range(3):
+        log_omega[k, i] = omega[i]
+        log_f1[k, i] = forces[1, i]
+        log_f2[k, i] = forces[2, i]
+        for j in range(3):
+            log_R[k, i, j] = R[i, j]
+    log_f0[k] = forces[0, 2]
+    for i in range(arm_ids.shape[0]):
+        log_tau_arm[k, i] = ctrl[arm_ids[i]]
+    for i in range(hand_ids.shape[0]):
+        log_ctrl_hand[k, i] = ctrl[hand_ids[i]]
+    saturated = False
+    for i in range(sat.shape[0]):
+        saturated = saturated or sat[i]
+    log_saturated[k] = saturated
+    f1, f2 = forces[1], forces[2]
+    log_thumb_contact[k] = f1[0] * f1[0] + f1[1] * f1[1] + f1[2] * f1[2] > 0.0
+    log_index_contact[k] = f2[0] * f2[0] + f2[1] * f2[1] + f2[2] * f2[2] > 0.0
+    log_board_contact[k] = forces[0, 2] > 0.0
+    log_palm_contact[k] = palm_contact
 
 
 def _edge_margin(spec: KnifeSpec, pinch: Pinch) -> float:

@@ -10,7 +10,7 @@ import numpy as np
 from knifegrip import jit
 from knifegrip.control.arm_controller import PoseTarget
 from knifegrip.geometry.fixed_order import cross, mat3_mat3, mat3_vec, rotvec_to_mat
-from knifegrip.planning.timing import quintic_profile
+from knifegrip.planning.timing import quintic, quintic_profile
 
 
 def rotation_matrix(rotvec: np.ndarray) -> np.ndarray:
@@ -46,18 +46,25 @@ class TurnAbout:
         packed = np.concatenate([np.asarray(v, dtype=float).reshape(-1) for v in (
             self.rotvec, self.displacement, self.center, self.start_position, self.start_rotation)])
         object.__setattr__(self, "_packed", packed)  # a cache, not a field (frozen dataclass)
-        object.__setattr__(self, "_kernel", jit.compiled(_turn_about))
+        object.__setattr__(self, "_kernel", jit.compiled(_turn_about_at))
+        quintic_profile(0.0, self.duration)  # the duration checked once (ParameterError), not every tick
 
     def __call__(self, t: float) -> PoseTarget:
-        s, sd, sdd = quintic_profile(min(max(t - self.start_time, 0.0), self.duration), self.duration)
         out = np.empty(24)  # position | rotation (row-major) | v | omega | a | omegadot
-        self._kernel(s, sd, sdd, self._packed, out)
+        self._kernel(t, self.start_time, self.duration, self._packed, out)
         return PoseTarget(position=out[0:3], rotation=out[3:12].reshape(3, 3), linear_velocity=out[12:15],
                           angular_velocity=out[15:18], linear_acceleration=out[18:21], angular_acceleration=out[21:24])
 
     @property
     def end_time(self) -> float:
         return self.start_time + self.duration
+
+
+def _turn_about_at(t, start_time, duration, packed, out) -> None:
+    """`_turn_about` at time t [s]: the quintic profile of `quintic_profile` (t clamped to the
+    move, then s, s' and s'' as it scales them)."""
+    s, ds, dds = quintic(min(max(t - start_time, 0.0), duration) / duration)
+    _turn_about(s, ds / duration, dds / (duration * duration), packed, out)
 
 
 def _turn_about(s, sd, sdd, packed, out) -> None:

@@ -31,7 +31,10 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from knifegrip import jit
-from knifegrip.control.finger_controller import FingerCommand
+from knifegrip.control.actuation import _motor_ctrl
+from knifegrip.control.arm_controller import _arm_tick
+from knifegrip.control.finger_controller import FingerCommand, _pinch_tick
+from knifegrip.control.mujoco_c import mj_geomDistance, mj_getState
 from knifegrip.control.sensing import Reading
 from knifegrip.control.wrap import WrapCloser, WrapJoint, WrapSettings
 from knifegrip.geometry import handle_end, mass_properties, point_p0
@@ -181,6 +184,22 @@ def _carried(p, rot, v, omega, palm, push, out) -> None:
             out[5 + k, i] = v[i] + turn[i]
 
 
+def _carried_pinch_tick(arm, carry, pinch, motors, ctrl, sim_ctrl) -> bool:
+    """One tick of the arm and the carried pinch down to the motors, in one call: `_arm_tick`,
+    `_carried`, `_pinch_tick` and `_motor_ctrl` on their argument tuples (the classes'
+    `tick_arguments`, `ctrl_arguments`; the pinch's command vectors are rows of `_carried`'s
+    output), in the order of the separate calls, then `ctrl` into the simulation's (sim_ctrl).
+    False, with only the arm's tick done, when its J_a J_a^T is singular."""
+    if not _arm_tick(*arm):
+        return False
+    _carried(*carry)
+    _pinch_tick(*pinch)
+    _motor_ctrl(*motors)
+    for i in range(ctrl.shape[0]):
+        sim_ctrl[i] = ctrl[i]
+    return True
+
+
 def _drift(palm_pos, palm_rot9, knife_pos, knife_rot, ref_pos, ref_rot) -> tuple[float, float]:
     """|R^T (x - p) - ref_pos| [m] and the angle of (R^T K) ref_rot^T [deg]: the knife's pose
     (x, K) in the palm's (p, R) against a reference pose in the palm frame."""
@@ -207,10 +226,36 @@ def _tip(knife_pos, knife_rot, point_k, out) -> None:
                                  + knife_rot[i, 2] * point_k[2])
 
 
-def _log_row(k, knife_pos, knife_rot, palm_pos, palm_rot9, point_k, tactile, th_slot, sat, log_knife_pos,
-             log_knife_rot, log_palm_pos, log_palm_rot, log_tip, log_link_force, log_thumb_normal, log_saturated):
-    """Row k of the phase-2 log: the sensed knife pose and point, the palm's pose (the robot
-    model's), the links' tactile normal forces, the thumb's, whether a motor saturated."""
+def _board_gap(m, d, board, knife_geoms, fromto) -> float:
+    """The least distance of the knife's geoms to the board [m] (MuJoCo's mj_geomDistance up to
+    0.5 m on the simulation's addresses m, d), the first least one as Python's `min` takes it."""
+    gap = 0.0
+    for i in range(knife_geoms.shape[0]):
+        dist = mj_geomDistance(m, d, board, knife_geoms[i], 0.5, fromto)
+        if i == 0 or dist < gap:
+            gap = dist
+    return gap
+
+
+def _end_tick(k, time, phase, knife_pos, knife_rot, palm_pos, palm_rot9, point_k, tactile, th_slot, sat, m, d, board,
+              knife_geoms, fromto, spec, pre_step, log_t, log_phase, log_knife_pos, log_knife_rot, log_palm_pos,
+              log_palm_rot, log_tip, log_link_force, log_thumb_normal, log_saturated, log_board_gap):
+    """The end of a tick before its step: the simulation's state (`spec`) into `pre_step`
+    (mj_getState, for `snapshot`), and row k of the log (`_log_row`)."""
+    mj_getState(m, d, pre_step, spec)
+    _log_row(k, time, phase, knife_pos, knife_rot, palm_pos, palm_rot9, point_k, tactile, th_slot, sat, m, d, board,
+             knife_geoms, fromto, log_t, log_phase, log_knife_pos, log_knife_rot, log_palm_pos, log_palm_rot, log_tip,
+             log_link_force, log_thumb_normal, log_saturated, log_board_gap)
+
+
+def _log_row(k, time, phase, knife_pos, knife_rot, palm_pos, palm_rot9, point_k, tactile, th_slot, sat, m, d, board,
+             knife_geoms, fromto, log_t, log_phase, log_knife_pos, log_knife_rot, log_palm_pos, log_palm_rot, log_tip,
+             log_link_force, log_thumb_normal, log_saturated, log_board_gap):
+    """Row k of the phase-2 log: the time and phase, the sensed knife pose and point, the palm's
+    pose (the robot model's), the links' tactile normal forces, the thumb's, whether a motor
+    saturated, the knife's distance to the board (truth: `_board_gap`)."""
+    log_t[k] = time
+    log_phase[k] = phase
     for i in range(3):
         log_knife_pos[k, i] = knife_pos[i]
         log_palm_pos[k, i] = palm_pos[i]
@@ -225,6 +270,7 @@ def _log_row(k, knife_pos, knife_rot, palm_pos, palm_rot9, point_k, tactile, th_
     for i in range(sat.shape[0]):
         saturated = saturated or sat[i]
     log_saturated[k] = saturated
+    log_board_gap[k] = _board_gap(m, d, board, knife_geoms, fromto)
 
 
 class _Episode:
@@ -253,6 +299,7 @@ class _Episode:
         self.th_slot, self.ff_slot = slot["rh_C_thdistal"], slot["rh_C_ffdistal"]
         self.board = m.geom("board_surface").id
         self.knife_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == scene.knife_body_id]
+        self._board_geoms = (m._address, self.data._address, self.board, np.array(self.knife_geoms, dtype=np.int64))
         self.log = GraspLog(int(30.0 / m.opt.timestep), len(self.names), PHASES2)
         self.log.link_names = list(self.names)
         self.phases: list[PhaseRecord] = []
@@ -293,7 +340,20 @@ class _Episode:
         self.joint_gains = (2.0, 0.05)
         self._packed_command: tuple = ((), np.zeros((len(_CARRIED), 3)))
         self._carry, self._drift = jit.compiled(_carried), jit.compiled(_drift)
-        self._tip, self._log_row = jit.compiled(_tip), jit.compiled(_log_row)
+        self._tip, self._end_tick, self._gap = jit.compiled(_tip), jit.compiled(_end_tick), jit.compiled(_board_gap)
+        self._carried_pinch_tick = jit.compiled(_carried_pinch_tick)
+        # the pinch mode's buffers: torques, ctrl, the saturation mask, the carried command
+        # (rows as `_carried` writes them, taken in `_pinch_tick`'s order)
+        self._arm_tau, self._hand_tau = np.empty(6), np.empty(len(self.robot.layout.hand_dof))
+        self._ctrl = np.zeros(self.model.nu)
+        self._saturated = np.empty(self.wiring.actuators.n_motors, dtype=bool)
+        self._command = np.empty((len(_CARRIED) + 2, 3))
+        self._command_vectors = tuple(self._command[k] for k in (0, 1, 5, 6, 3, 4, 2))
+        self._motor_arguments = self.wiring.actuators.ctrl_arguments(self._arm_tau, self._hand_tau, self._ctrl,
+                                                                     self._saturated)
+        d = self.robot.data  # the robot model's private data: its arrays never move
+        self._palm_pose = (d.xpos[self.palm_id], d.xmat[self.palm_id])
+        """Views of the palm's position and orientation (row-major 9) in the robot model."""
 
     # -- sensing and kinematics (sensed state, the controllers' view) ----------------------
     def read(self) -> Reading:
@@ -325,8 +385,8 @@ class _Episode:
     def drift_in_palm(self, ref_pos: np.ndarray, ref_rot: np.ndarray) -> tuple[float, float]:
         """How far [m] and by how much [deg] the knife moved in the palm frame from the pose
         (`ref_pos`, `ref_rot`) that `knife_in_palm` gave (a check every tick: one kernel)."""
-        d, r = self.robot.data, self.reading
-        return self._drift(d.xpos[self.palm_id], d.xmat[self.palm_id], r.knife_pos, r.knife_rot, ref_pos, ref_rot)
+        r = self.reading
+        return self._drift(*self._palm_pose, r.knife_pos, r.knife_rot, ref_pos, ref_rot)
 
     def pinch_line_knife(self) -> np.ndarray:
         """Unit thumb → index direction ℓ of the pinch command, in the knife frame."""
@@ -339,7 +399,12 @@ class _Episode:
     def pinch_command(self, target) -> FingerCommand:
         """The frozen pinch command carried rigidly with the palm's target pose (and twist): the
         fingertips follow where the arm is told to put the palm, not its sensed wobble."""
-        c = self._cmd_palm
+        out = np.empty((7, 3))  # thumb, index points | thumb normal | thumb ff | index ff | velocities
+        self._carry(*self._carry_arguments(target, out))
+        return FingerCommand(out[0], out[1], out[2], self._cmd_palm["force"], out[3], out[4], out[5], out[6])
+
+    def _carry_arguments(self, target, out: np.ndarray) -> tuple:
+        """The arguments of `_carried` for the palm's `target`, into `out` (7, 3)."""
         push = 0.0
         gain = 1.0 if self.phase_now in self.settings.pushback_phases else self.pushback_fade
         if self.settings.index_pushback and gain > 0.0:
@@ -347,13 +412,10 @@ class _Episode:
             # beyond the pivot's, as in phase 1's preload, instead of yielding on its spring
             felt = float(self.reading.tactile_normal_force[self.th_slot])
             push = gain * (felt - self._f_pivot)
-        out = np.empty((7, 3))  # thumb, index points | thumb normal | thumb ff | index ff | velocities
         rot = target.rotation
         if not (rot.dtype == np.float64 and rot.flags.c_contiguous):
             rot = np.ascontiguousarray(rot, dtype=float)
-        self._carry(target.position, rot, target.linear_velocity, target.angular_velocity,
-                    self._palm_command(), push, out)
-        return FingerCommand(out[0], out[1], out[2], c["force"], out[3], out[4], out[5], out[6])
+        return target.position, rot, target.linear_velocity, target.angular_velocity, self._palm_command(), push, out
 
     def _palm_command(self) -> np.ndarray:
         """The palm-frame vectors of `_cmd_palm` as `_carried` reads them, packed again only
@@ -374,6 +436,22 @@ class _Episode:
         tau[w] += 28.0 * (self.joint_ref[w] - reading.hand_q[w]) - 0.45 * reading.hand_qd[w]
         return tau
 
+    def carried_pinch(self, reading: Reading, target) -> np.ndarray:
+        """The pinch mode's tick, arm and hand to `data.ctrl`, in one kernel call
+        (`_carried_pinch_tick`): the numbers of `arm.joint_torques`, `hand_torques` and
+        `actuators.ctrl` in that order. Returns the saturation mask (a buffer reused every tick)."""
+        arm = self.arm.tick_arguments(reading, target, self._arm_tau)
+        carry = self._carry_arguments(target, self._command)
+        pinch = self.pinch.tick_arguments(reading, self._command_vectors, self._cmd_palm["force"], self._hand_tau)
+        if not self._carried_pinch_tick(arm, carry, pinch, self._motor_arguments, self._ctrl, self.data.ctrl):
+            # J_a J_a^T singular (pinv_damping = 0): the arm's fallback, then the rest as above
+            self.arm.singular_torques(reading, self._arm_tau)
+            self._carry(*carry)
+            self.pinch._tick(*pinch)
+            ctrl, self._saturated[:] = self.wiring.actuators.ctrl(self._arm_tau, self._hand_tau)
+            self.data.ctrl[:] = ctrl
+        return self._saturated
+
     def set_refs(self, refs: dict[int, float]) -> None:
         for c, v in refs.items():
             self.pinch.hold_ref[c] = v
@@ -383,30 +461,29 @@ class _Episode:
     def tick(self, phase: str, arm_target) -> None:
         self.phase_now = phase
         reading = self.reading
-        arm_tau = self.arm.joint_torques(reading, arm_target)
-        hand_tau = self.hand_torques(reading, arm_target)
-        ctrl, sat = self.wiring.actuators.ctrl(arm_tau, hand_tau)
-        self.data.ctrl[:] = ctrl
+        if self.hand_mode == "pinch":
+            sat = self.carried_pinch(reading, arm_target)
+        else:
+            arm_tau = self.arm.joint_torques(reading, arm_target)
+            hand_tau = self.hand_torques(reading, arm_target)
+            ctrl, sat = self.wiring.actuators.ctrl(arm_tau, hand_tau)
+            self.data.ctrl[:] = ctrl
         log, k = self.log, self.log.n
         if k >= len(log.t):
             log.grow(len(log.t))
-        log.t[k] = reading.time
-        log.phase[k] = PHASES2.index(phase)
-        d = self.robot.data
-        self._log_row(k, reading.knife_pos, reading.knife_rot, d.xpos[self.palm_id], d.xmat[self.palm_id], self.point_k,
-                      reading.tactile_normal_force, self.th_slot, sat, log.knife_pos, log.knife_rot, log.palm_pos,
-                      log.palm_rot, log.tip, log.link_force, log.thumb_normal, log.saturated)
-        log.board_gap[k] = self.board_gap()
+        self._end_tick(k, reading.time, PHASES2.index(phase), reading.knife_pos, reading.knife_rot, *self._palm_pose,
+                       self.point_k, reading.tactile_normal_force, self.th_slot, sat, *self._board_geoms, self._fromto,
+                       int(self._spec), self._pre_step, log.t, log.phase, log.knife_pos, log.knife_rot, log.palm_pos,
+                       log.palm_rot, log.tip, log.link_force, log.thumb_normal, log.saturated, log.board_gap)
         log.n = k + 1
-        if self.observer is not None:
+        if self.observer is not None:  # (it only reads: the state saved above is the one it sees)
             self.observer(self.data, phase, log, k)
-        mujoco.mj_getState(self.model, self.data, self._pre_step, self._spec)
         mujoco.mj_step(self.model, self.data)
         self.read()
 
     def board_gap(self) -> float:
-        return min(float(mujoco.mj_geomDistance(self.model, self.data, self.board, g, 0.5, self._fromto))
-                   for g in self.knife_geoms)
+        """The knife's least distance to the board [m] (truth, as the log has it)."""
+        return self._gap(*self._board_geoms, self._fromto)
 
     # -- phases --------------------------------------------------------------------------------
     def run_phase(self, name: str, target: Callable[[float], object], done: Callable[[], str | None],

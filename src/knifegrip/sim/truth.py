@@ -42,7 +42,7 @@ class ContactTruth:
         contacts = data.contact
         if len(self._others) < data.ncon:
             self._others = np.zeros(data.ncon, dtype=np.int64)
-        k = self._kernel(contacts.geom, contacts.frame, *contact_frame_forces(self._model, data, self._elliptic),
+        k = self._kernel(contacts.geom, contacts.frame, *contact_frame_forces(self._model, data, self._elliptic, contacts),
                          self._group, self._knife_table, sums, self._others)
         if k:
             self.hand_geoms = set(self._others[:k].tolist())
