@@ -83,19 +83,22 @@ class WrapCloser:
         s = self.settings
         dt = 0.0 if self._last is None else reading.time - self._last
         self._last = reading.time
-        touching = reading.tactile_normal_force > s.touch
-        for joints in self.fingers.values():
-            for j in joints:
-                if j.column in self.pressing:
-                    error = s.press_force - float(reading.tactile_normal_force[list(j.descendant_slots)].sum())
-                    self.targets[j.column] = min(self.targets[j.column] + s.press_gain * error * dt, j.upper)
+        if self.pressing:
+            for joints in self.fingers.values():
+                for j in joints:
+                    if j.column in self.pressing:
+                        error = s.press_force - float(reading.tactile_normal_force[list(j.descendant_slots)].sum())
+                        self.targets[j.column] = min(self.targets[j.column] + s.press_gain * error * dt, j.upper)
+        force = None  # the links' normal forces as Python floats, read once if a joint is moving
         for finger, joints in self.fingers.items():
             k = self._stage[finger]
             if k >= len(joints):
                 continue
             joint = joints[k]
             q = float(reading.hand_q[joint.column])
-            if any(touching[list(joint.descendant_slots)]):
+            if force is None:
+                force = reading.tactile_normal_force.tolist()
+            if any(force[slot] > s.touch for slot in joint.descendant_slots):
                 self.targets[joint.column] = min(q + s.squeeze / s.kp, joint.upper)
                 self.stop_reason[finger].append("contact")
                 if s.force_law:
