@@ -26,6 +26,7 @@ COMPONENTS = (  # (component, frame prefixes), checked in order
     ("sensing", ("Sensors.read",)),
     ("robot model update", ("RobotModel.update", "JointHold.joint_torques")),
     ("arm target p_a(t) (runner)", ("_arm_target", "_PalmPath.target")),
+    ("phase 2: arm, carried pinch and motors (one kernel call)", ("_Episode.carried_pinch",)),
     ("arm controller", ("ArmController.joint_torques", "_JointTracker.torques")),
     ("finger controller", ("PinchController.joint_torques",)),
     ("contact-force solve", ("solve_contact_forces", "_at_squeeze")),
