@@ -209,13 +209,17 @@ def test_a_release_that_holds_goes_on_to_reorient_and_is_undone_when_that_moves_
     scene = compile_scene(scenario.scene_config())
     pivot = run_pivot(scene, scenario.pivot_settings())
     assert pivot.success, pivot.reason
-    run = run_power_grasp(scene, pivot, GraspSettings(), stop_after="grasp")
+    run = run_power_grasp(scene, pivot, GraspSettings(power_route=True), stop_after="grasp")
     names = [p.name for p in run.phases]
     assert names[names.index("release") + 1] == "reorient"
     reorient = next(p for p in run.phases if p.name == "reorient")
     assert run.release_attempt["held"] and not reorient.success
     assert "relative to the board" in reorient.reason and "restored the caged state" in reorient.reason
     assert not run.release_attempt["power"]["formed"]
+    m = run.metrics  # the undone attempt counts in the phase-2 motion, and it turned the knife most
+    assert m["reorient_knife_motion_deg"] > m["release_knife_motion_deg"]
+    assert m["phase2_knife_motion_deg"] == max(m[f"{p}_knife_motion_deg"] for p in
+                                               ("wrap", "release", "reorient", "enclose", "tighten"))
     # the route carried on from the caged state, pinch kept: the palm and five digits hold it
     assert run.success and run.grasp_type == "power"
     assert {"rh_C_thdistal", "rh_C_ffdistal", "rh_C_palm0"} <= set(run.metrics["power_grasp_links"])

@@ -77,10 +77,10 @@ def grasp_metrics(ep, board_ref) -> dict:
     probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
     out: dict = {}
     # stillness relative to the board (issue 4, phases 1-5), each phase from its own start: wrap,
-    # release (the attempt, if tried) and tighten (the fallback's phase 5); the cage turns the knife
+    # release, reorient and enclose (attempts count, undone or not) and tighten; the cage turns the knife
     # with the hand about its point on purpose: there the point's slip on the board is what counts
     worst_m = worst_deg = 0.0
-    for name in ("wrap", "release", "tighten"):
+    for name in ("wrap", "release", "reorient", "enclose", "tighten"):
         m, d = _motion_vs_board(log, log.rows(name), probes)
         out[f"{name}_knife_motion_m"], out[f"{name}_knife_motion_deg"] = m, d
         worst_m, worst_deg = max(worst_m, m), max(worst_deg, d)

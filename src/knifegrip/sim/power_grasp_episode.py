@@ -95,8 +95,12 @@ class GraspSettings:
     """The release also fails as soon as the (sensed) knife moves more than this relative to the
     board (issue 4: it stays within 5 mm / 5° in phases 1-5); None: only `drop_m` / `drop_deg`
     relative to the palm (the attempt then turned it ≈ 9.5° on every knife before failing)."""
-    power_route: bool = True
-    """After a release that holds, go on with the paper's reorient and enclose (III-C, t5 → t6)."""
+    power_route: bool = False
+    """After a release that holds, go on with the paper's reorient and enclose (III-C, t5 → t6).
+    Off by default: with fingers 3-5 following the palm on compliant joint targets (their tips
+    are not held in place), the reorient turns the knife past 5° relative to the board within
+    0.3-0.8 s on every knife whose release holds (santoku 5.0°, utility 5.1°, bread 5.3°), and an
+    undone attempt still counts in the phase-2 motion."""
     reorient_duration: float = 3.0
     """[s] The palm's turn about p5 onto the knife frame."""
     enclose_speed: float = 0.3
