@@ -49,7 +49,6 @@ from knifegrip.sim.grasp_metrics import links_holding, power_grasp_shape
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
 from knifegrip.planning.power_grasp import aligned_palm_rotation
 from knifegrip.sim.poses import TurnAbout, still
-from knifegrip.sim.poses import still as poses_still
 from knifegrip.sim.scene import Scene
 from knifegrip.sim.shadow_hand import HAND_JOINTS
 
@@ -862,7 +861,7 @@ def _reorient_and_enclose(ep: _Episode) -> dict:
     r = ep.reading
     lf = ep.model.body("rh_lfdistal").id
     p5 = ep.robot.data.xipos[lf].copy()
-    palm_pos, palm_rot = ep.palm_pose()
+    _, palm_rot = ep.palm_pose()
     goal = aligned_palm_rotation(palm_rot, r.knife_rot)
     start = ep.palm_target
     rotvec = Rotation.from_matrix(goal @ palm_rot.T).as_rotvec()
@@ -871,7 +870,7 @@ def _reorient_and_enclose(ep: _Episode) -> dict:
     out = {"formed": False, "turn_deg": float(np.degrees(np.linalg.norm(rotvec))), "links": [], "reason": ""}
     last_touch = [float(ep.data.time)]
 
-    def still() -> str:
+    def kept() -> str:
         k = ep.reading
         moved = float(np.linalg.norm(k.knife_pos - ref_pos))
         turned = _rotation_deg(k.knife_rot @ ref_rot.T)
@@ -886,10 +885,11 @@ def _reorient_and_enclose(ep: _Episode) -> dict:
     def turned() -> str | None:
         return f"palm turned {out['turn_deg']:.1f}° about p5" if ep.data.time >= turn.end_time + s.dwell - 1e-9 else None
 
-    if not ep.run_phase("reorient", turn, turned, s.reorient_duration + s.dwell + 0.5, still):
+    if not ep.run_phase("reorient", turn, turned, s.reorient_duration + s.dwell + 0.5, kept):
         out["reason"] = "reorient: " + ep.phases[-1].reason
         return out
-    ep.palm_target = poses_still(turn(turn.end_time).position, turn(turn.end_time).rotation)
+    end = turn(turn.end_time)
+    ep.palm_target = still(end.position, end.rotation)
 
     cols = _columns(ep, ("th", "ff"))
     q_open = ep.reading.hand_q[cols].copy()
@@ -925,7 +925,7 @@ def _reorient_and_enclose(ep: _Episode) -> dict:
             return "; ".join(f"{f}: {why}" for f, why in stopped.items())
         return None
 
-    if not ep.run_phase("enclose", lambda t: ep.palm_target, enclosed, s.enclose_timeout, still):
+    if not ep.run_phase("enclose", lambda t: ep.palm_target, enclosed, s.enclose_timeout, kept):
         out["reason"] = "enclose: " + ep.phases[-1].reason
         return out
     links = links_holding(ep, ep.log.rows("enclose")[-HOLDING_TICKS:])
