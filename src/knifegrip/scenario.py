@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import replace
 import re
 import tomllib
 from collections.abc import Callable, Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Annotated, Any, Literal
 

@@ -121,7 +121,7 @@ def grasp_metrics(ep, board_ref) -> dict:
         out["present_pose_errors_deg"] = ep.present_error
     if log.n:
         out["fingers_touching_at_end"] = sorted({n[5:7] for n in links_touching(ep, log.n - 1) if n[5:7] in
-                                                 ("th", "ff", "mf", "rf", "lf")} | ({"palm"} if any(
+                                                 DIGITS} | ({"palm"} if any(
                                                      "palm" in n for n in links_touching(ep, log.n - 1)) else set()))
         out["saturated_fraction"] = float(np.mean(log.saturated[: log.n]))
     return out

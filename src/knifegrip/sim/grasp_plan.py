@@ -221,19 +221,21 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
 
 def plan_grasp_in_families(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_qpos: np.ndarray,
                            arm_start: np.ndarray, families: tuple[str, ...] = ("palm", "fingers"), *,
-                           behind_heel_fraction: float | None = None) -> GraspPlan:
+                           behind_heel_fraction: float | None = None, options: dict | None = None) -> GraspPlan:
     """`plan_grasp` in each family of `families` in turn (`PINCH_FAMILIES`); the first that
     plans is taken. "palm" first: its pivot ends where phase 2 wraps a power grasp; "fingers"
-    fits handles that "palm" cannot (random knives: 11 of 24 had no "palm" pinch).
+    fits handles that "palm" cannot (random knives: 11 of 24 had no "palm" pinch). Explicit
+    `plan_grasp` keywords (`options`) are one family of their own, "custom", tried alone.
 
     Raises:
         GraspPlanError: no family plans, with each family's failures.
     """
+    tries = {"custom": options} if options is not None else {name: PINCH_FAMILIES[name] for name in families}
     failures = []
-    for name in families:
+    for name, keywords in tries.items():
         try:
             plan = plan_grasp(scene, knife_pos, knife_rot, home_qpos, arm_start,
-                              behind_heel_fraction=behind_heel_fraction, **PINCH_FAMILIES[name])
+                              behind_heel_fraction=behind_heel_fraction, **keywords)
         except GraspPlanError as exc:
             failures.append(f"{name} family: {str(exc).removeprefix('no pinch passes the kinematic checks: ').rstrip('.')}")
             continue

@@ -43,7 +43,7 @@ from knifegrip.planning.pivot_point import choose_pivot_point
 from knifegrip.planning.pivot_path import PivotPath, plan_pivot
 from knifegrip.planning.timing import quintic_profile
 from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, plan_grasp, plan_grasp_in_families
+from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, plan_grasp_in_families
 from knifegrip.sim.pinch_strength import pinch_strength
 from knifegrip.sim.placement import Placement, cap_point
 from knifegrip.sim.scene import Scene
@@ -341,14 +341,10 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 # K0 from vision; plan the pinch, the squeeze and the path before anything moves.
                 k_pos, k_rot = reading.knife_pos.copy(), reading.knife_rot.copy()
                 try:
-                    if settings.plan_options is not None:
-                        plan = replace(plan_grasp(scene, k_pos, k_rot, data.qpos.copy(), reading.arm_q.copy(),
-                                                  behind_heel_fraction=settings.behind_heel_fraction,
-                                                  **dict(settings.plan_options)), family="custom")
-                    else:
-                        plan = plan_grasp_in_families(scene, k_pos, k_rot, data.qpos.copy(), reading.arm_q.copy(),
-                                                      settings.pinch_families,
-                                                      behind_heel_fraction=settings.behind_heel_fraction)
+                    plan = plan_grasp_in_families(
+                        scene, k_pos, k_rot, data.qpos.copy(), reading.arm_q.copy(), settings.pinch_families,
+                        behind_heel_fraction=settings.behind_heel_fraction,
+                        options=None if settings.plan_options is None else dict(settings.plan_options))
                 except GraspPlanError as exc:
                     # No pinch realises the strategy on this knife and hand: like an empty squeeze
                     # window, a verdict on the strategy, made before anything moves.

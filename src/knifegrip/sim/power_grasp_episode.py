@@ -56,8 +56,9 @@ PHASES2 = ("wrap", "cage", "release", "reorient", "enclose", "tighten", "lift", 
 WRAP_FINGERS = ("mf", "rf", "lf")
 HOLDING_TICKS = 50
 """The grasp's links are those touching on a quarter of the phase's last 50 ticks (0.1 s)."""
-LEFT_HAND_S = 0.1
-"""With no hand link touching the knife for this long [s], it has left the hand."""
+LEFT_HAND_TICKS = 50
+"""With no hand link touching the knife for this many ticks (0.1 s), it has left the hand:
+wrapped links chatter, so one empty tick is not a loss."""
 _LINKS = {"mf": ("proximal", "middle", "distal"), "rf": ("proximal", "middle", "distal"),
           "lf": ("proximal", "middle", "distal")}
 
@@ -414,6 +415,12 @@ class _Episode:
         r = self.reading
         return R.T @ (r.knife_pos - p), R.T @ r.knife_rot
 
+    def left_hand(self) -> bool:
+        """No hand link touches the knife now nor has in the last `LEFT_HAND_TICKS` ticks."""
+        log = self.log
+        return (self.reading.tactile_normal_force.sum() <= 0.0 and log.n > LEFT_HAND_TICKS
+                and not log.link_force[log.n - LEFT_HAND_TICKS:log.n].any())
+
     def drift_in_palm(self, ref_pos: np.ndarray, ref_rot: np.ndarray) -> tuple[float, float]:
         """How far [m] and by how much [deg] the knife moved in the palm frame from the pose
         (`ref_pos`, `ref_rot`) that `knife_in_palm` gave (a check every tick: one kernel)."""
@@ -614,7 +621,7 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
         r = ep.reading
         if ep.knife_point(r)[2] - pivot.p0[2] > 0.03:
             return "the knife's point lifted more than 30 mm off the board"
-        if r.tactile_normal_force.sum() <= 0.0 and ep.log.n > 50 and not ep.log.link_force[ep.log.n - 50:].any():
+        if ep.left_hand():
             return "the knife left the hand"
         return ""
 
@@ -868,7 +875,6 @@ def _reorient_and_enclose(ep: _Episode) -> dict:
     turn = TurnAbout(p5, start.position, start.rotation, rotvec, np.zeros(3), s.reorient_duration, float(ep.data.time))
     ref_pos, ref_rot = r.knife_pos.copy(), r.knife_rot.copy()
     out = {"formed": False, "turn_deg": float(np.degrees(np.linalg.norm(rotvec))), "links": [], "reason": ""}
-    last_touch = [float(ep.data.time)]
 
     def kept() -> str:
         k = ep.reading
@@ -876,10 +882,8 @@ def _reorient_and_enclose(ep: _Episode) -> dict:
         turned = _rotation_deg(k.knife_rot @ ref_rot.T)
         if s.release_still_m is not None and (moved > s.release_still_m or turned > s.release_still_deg):
             return f"the knife moved {1000 * moved:.1f} mm / {turned:.1f}° relative to the board"
-        if k.tactile_normal_force.sum() > 0.0:
-            last_touch[0] = k.time
-        elif k.time - last_touch[0] > LEFT_HAND_S:  # wrapped links chatter: one empty tick is not a loss
-            return f"no hand link has touched the knife for {1000 * LEFT_HAND_S:.0f} ms"
+        if ep.left_hand():
+            return f"no hand link has touched the knife for {LEFT_HAND_TICKS} ticks"
         return ""
 
     def turned() -> str | None:
