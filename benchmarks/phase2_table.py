@@ -1,6 +1,6 @@
 """Phase 2 (issue 4) for every built-in knife at the defaults and the chef at μ = 0.5 and 2.
 
-    .venv/bin/python benchmarks/phase2_table.py [--set KEY=VALUE ...] [CASE ...] > table.md
+    .venv/bin/python benchmarks/phase2_table.py [--set KEY=VALUE ...] [--workers N] [CASE ...] > table.md
 
 A CASE is ``knife:mu`` (e.g. ``chef:2``); without any, the issue's nine cases. ``--set`` changes
 a scenario field by its dotted key for every case (``--set pivot.pinch_family=palm``). Each runs the whole
@@ -11,10 +11,11 @@ their targets (m‖g‖ for forces, m‖g‖ × 0.05 m for torques) named in the
 
 from __future__ import annotations
 
+import argparse
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
-from knifegrip.commands import _parse_set
+from knifegrip.scenario import parse_assignment
 
 CASES = ("chef:1", "santoku:1", "paring:1", "utility:1", "bread:1", "cleaver:1", "nakiri:1", "chef:0.5", "chef:2")
 FORCES = ("+x_N", "-x_N", "+y_N", "-y_N", "+z_N", "-z_N")
@@ -59,17 +60,20 @@ def row(case: str, report: dict) -> str:
 
 
 def main(argv: list[str]) -> None:
-    changes: dict = {}
-    while argv[:1] == ["--set"]:
-        key, value = _parse_set(argv[1])
-        changes[key] = value
-        argv = argv[2:]
-    cases = argv or list(CASES)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("cases", nargs="*", metavar="CASE", help="knife:mu (default: the issue's nine cases)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="change a scenario field by its dotted key for every case (repeatable)")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    args = parser.parse_args(argv)
+    changes = dict(parse_assignment(item) for item in args.set)
+    cases = args.cases or list(CASES)
     print("| case | ok | grasp | links at end of phase 5 | wrap · release · tighten mm / ° | phase-2 motion mm / ° "
           "| lift mm | pose err ° | hold drift mm / ° | +x −x +y −y +z −z [N] | +rx −rx +ry −ry +rz −rz [N m] "
           "| below target |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    with ProcessPoolExecutor(2) as pool:
+    with ProcessPoolExecutor(args.workers) as pool:
         for case, report in zip(cases, pool.map(one, cases, [changes] * len(cases))):
             print(row(case, report), flush=True)
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import tomllib
 from pathlib import Path
 
 import mujoco
@@ -13,7 +12,7 @@ import mujoco
 from knifegrip.errors import InputError
 from knifegrip.geometry import BUILTIN_KNIVES, resolve_knife
 from knifegrip.report.knife_summary import knife_summary
-from knifegrip.scenario import Scenario, load_scenario, override, scenario_to_toml
+from knifegrip.scenario import Scenario, load_scenario, override, parse_assignment, scenario_to_toml
 from knifegrip.sim.contact import ContactSettings
 
 
@@ -160,7 +159,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
                                   if getattr(args, dest) is not None}
     if "knife" in changes:
         changes["knife"] = _absolute_knife_file(str(changes["knife"]))
-    changes.update(_parse_set(item) for item in args.set)
+    changes.update(parse_assignment(item) for item in args.set)
     return override(base, changes, source="command line") if changes else base
 
 
@@ -168,18 +167,6 @@ def _absolute_knife_file(knife: str) -> str:
     """A knife file's absolute path (the report then reruns from any directory); names unchanged."""
     path = Path(knife)
     return str(path.resolve()) if knife.lower().endswith(".toml") or path.is_file() else knife
-
-
-def _parse_set(item: str) -> tuple[str, object]:
-    """``KEY=VALUE`` with VALUE read as a TOML value (``4.0``, ``true``, ``[0.01, 0]``) or else a string."""
-    key, sep, text = item.partition("=")
-    if not sep or not key.strip():
-        raise InputError(f"--set {item!r}: expected KEY=VALUE, e.g. --set timing.t12=4.0.")
-    try:
-        value = tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = text
-    return key.strip(), value
 
 
 def plot(args: argparse.Namespace) -> int:

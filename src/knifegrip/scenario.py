@@ -492,6 +492,18 @@ def override(s: Scenario, changes: Mapping[str, object], *, source: str = "overr
     return scenario_from_mapping(data, source=source)
 
 
+def parse_assignment(item: str) -> tuple[str, object]:
+    """``KEY=VALUE`` with VALUE read as a TOML value (``4.0``, ``true``, ``[0.01, 0]``) or else a string."""
+    key, sep, text = item.partition("=")
+    if not sep or not key.strip():
+        raise InputError(f"--set {item!r}: expected KEY=VALUE, e.g. --set timing.t12=4.0.")
+    try:
+        value = tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = text
+    return key.strip(), value
+
+
 __all__ = [
     "ArmScenario",
     "FingerScenario",
@@ -502,6 +514,7 @@ __all__ = [
     "TimingScenario",
     "load_scenario",
     "override",
+    "parse_assignment",
     "scenario_from_mapping",
     "scenario_to_toml",
 ]
