@@ -187,6 +187,8 @@ class GraspScenario(_Section):
     """Try the paper's release of thumb and index (III-C) before falling back to the pinch-wrap."""
     power_route: bool = _GRASP.power_route
     """After a release that holds, reorient the palm and enclose with thumb and index (III-C)."""
+    reorient_hold_tips: bool = _GRASP.reorient_hold_tips
+    """In the reorient, fingers 3-5 hold their tips in place (False: they follow the palm)."""
     tighten_wrap_torque_Nm: Annotated[float, Field(ge=0, le=1)] = _GRASP.tighten_wrap_torque
     """Press of the wrapped joints in the tighten, on the board [N m]."""
     lift_squeeze_N: Annotated[float, Field(gt=0, le=40)] = _GRASP.lift_squeeze
@@ -202,7 +204,8 @@ class GraspScenario(_Section):
     def to_settings(self) -> GraspSettings:
         return replace(_GRASP, wrap=replace(_GRASP.wrap, speed=self.wrap_speed), wrap_squeeze=self.wrap_squeeze_N,
                        cage_margin_deg=self.cage_margin_deg, try_release=self.try_release,
-                       power_route=self.power_route, tighten_wrap_torque=self.tighten_wrap_torque_Nm,
+                       power_route=self.power_route, reorient_hold_tips=self.reorient_hold_tips,
+                       tighten_wrap_torque=self.tighten_wrap_torque_Nm,
                        lift_squeeze=self.lift_squeeze_N, lift_wrap_torque=self.lift_wrap_torque_Nm,
                        lift_height=self.lift_height_m, lift_duration=self.lift_duration,
                        present_duration=self.present_duration, hold=self.hold)

@@ -14,7 +14,8 @@
   kept, no release), labelled as such.
 * reorient, enclose (III-C, t5 → t6; only after a release that held): the palm turns about p5,
   the little finger's distal link, until the handle lies across it (`aligned_palm_rotation`),
-  fingers 3-5 following on their compliant joint targets; thumb and index close again along
+  fingers 3-5 holding their tips in place (`TipHold`, the paper's "tip positions maintained");
+  thumb and index close again along
   the line from their open posture through the pinch posture until one of their links touches.
   A power grasp needs the palm and four fingers, the thumb among them, on the handle; short of
   that, or if the knife moves or leaves the hand, the attempt is undone like a failed release.
@@ -41,6 +42,7 @@ from knifegrip.control.arm_controller import _arm_tick
 from knifegrip.control.finger_controller import FingerCommand, _pinch_tick
 from knifegrip.control.mujoco_c import mj_geomDistance, mj_getState
 from knifegrip.control.sensing import Reading
+from knifegrip.control.tip_hold import TipChain, TipHold
 from knifegrip.control.wrap import WrapCloser, WrapJoint, WrapSettings
 from knifegrip.geometry import handle_end, mass_properties, point_p0
 from knifegrip.geometry.fixed_order import cross, mat3_vec, rotation_angle_deg
@@ -50,7 +52,7 @@ from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
 from knifegrip.planning.power_grasp import aligned_palm_rotation
 from knifegrip.sim.poses import TurnAbout, still
 from knifegrip.sim.scene import Scene
-from knifegrip.sim.shadow_hand import HAND_JOINTS
+from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
 
 PHASES2 = ("wrap", "cage", "release", "reorient", "enclose", "tighten", "lift", "present", "hold_present")
 WRAP_FINGERS = ("mf", "rf", "lf")
@@ -97,12 +99,15 @@ class GraspSettings:
     relative to the palm (the attempt then turned it ≈ 9.5° on every knife before failing)."""
     power_route: bool = False
     """After a release that holds, go on with the paper's reorient and enclose (III-C, t5 → t6).
-    Off by default: with fingers 3-5 following the palm on compliant joint targets (their tips
-    are not held in place), the reorient turns the knife past 5° relative to the board within
-    0.3-0.8 s on every knife whose release holds (santoku 5.0°, utility 5.1°, bread 5.3°), and an
-    undone attempt still counts in the phase-2 motion."""
+    Off by default: the reorient drags the knife past 5° or 5 mm relative to the board within
+    0.3-1.2 s on every knife whose release holds (utility, santoku, bread), with fingers 3-5
+    holding their tips (`reorient_hold_tips`) or following the palm, and an undone attempt
+    still counts in the phase-2 motion (docs/decisions.md)."""
     reorient_duration: float = 3.0
     """[s] The palm's turn about p5 onto the knife frame."""
+    reorient_hold_tips: bool = True
+    """During the reorient, fingers 3-5 hold their tips in place (`TipHold`, the paper's "tip
+    positions maintained"); False: their joint targets stay, and they follow the palm."""
     enclose_speed: float = 0.3
     """[rad/s] Thumb and index close along their path at this speed on the joint that moves most."""
     enclose_overshoot: float = 2.0
@@ -858,8 +863,9 @@ def _try_release(ep: _Episode, hold_target) -> dict:
 
 def _reorient_and_enclose(ep: _Episode) -> dict:
     """The paper's t5 → t6 after a release that held: the palm turns about p5 (the little
-    finger's distal link) onto the knife frame (`aligned_palm_rotation`), fingers 3-5 keeping
-    their compliant joint targets so that they follow passively; then thumb and index close
+    finger's distal link) onto the knife frame (`aligned_palm_rotation`), fingers 3-5 holding
+    their tips where they are (`TipHold`; with `reorient_hold_tips` off, their joint targets
+    stay and they follow the palm); then thumb and index close
     again along the line from their open posture through the pinch posture until one of their
     links touches. A power grasp is formed when the palm and at least four fingers, the thumb
     among them, touch the handle. The knife must stay within `release_still_m` /
@@ -876,9 +882,13 @@ def _reorient_and_enclose(ep: _Episode) -> dict:
     ref_pos, ref_rot = r.knife_pos.copy(), r.knife_rot.copy()
     out = {"formed": False, "turn_deg": float(np.degrees(np.linalg.norm(rotvec))), "links": [], "reason": ""}
 
+    probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
+    ref_points = ref_pos + probes @ ref_rot.T
+
     def kept() -> str:
+        # the point and the butt, as the release and the phase-2 motion measure it
         k = ep.reading
-        moved = float(np.linalg.norm(k.knife_pos - ref_pos))
+        moved = float(np.max(np.linalg.norm(k.knife_pos + probes @ k.knife_rot.T - ref_points, axis=1)))
         turned = _rotation_deg(k.knife_rot @ ref_rot.T)
         if s.release_still_m is not None and (moved > s.release_still_m or turned > s.release_still_deg):
             return f"the knife moved {1000 * moved:.1f} mm / {turned:.1f}° relative to the board"
@@ -886,7 +896,13 @@ def _reorient_and_enclose(ep: _Episode) -> dict:
             return f"no hand link has touched the knife for {LEFT_HAND_TICKS} ticks"
         return ""
 
+    hold = _tip_hold(ep) if s.reorient_hold_tips else None
+    if hold is not None:
+        hold.start()
+
     def turned() -> str | None:
+        if hold is not None:
+            hold.correct(ep.joint_ref)
         return f"palm turned {out['turn_deg']:.1f}° about p5" if ep.data.time >= turn.end_time + s.dwell - 1e-9 else None
 
     if not ep.run_phase("reorient", turn, turned, s.reorient_duration + s.dwell + 0.5, kept):
@@ -942,8 +958,13 @@ def _reorient_and_enclose(ep: _Episode) -> dict:
     return out
 
 
+def _tip_hold(ep: _Episode) -> TipHold:
+    """Fingers 3-5 holding their distal links' centres where they are."""
+    return TipHold(ep.robot, tuple(TipChain.finger(ep.model.body(f"rh_{f}distal").id, FINGER_JOINTS[f], ep.col)
+                                   for f in WRAP_FINGERS))
+
+
 def _columns(ep: _Episode, fingers: tuple[str, ...]) -> np.ndarray:
-    from knifegrip.sim.shadow_hand import FINGER_JOINTS  # noqa: PLC0415
 
     return np.array([ep.col[j] for f in fingers for j in FINGER_JOINTS[f]] +
                     ([ep.col["rh_FFJ1"]] if "ff" in fingers and "rh_FFJ1" not in FINGER_JOINTS["ff"] else []))
