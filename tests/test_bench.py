@@ -9,7 +9,7 @@ import mujoco
 
 from knifegrip import bench
 from knifegrip.cli import main
-from knifegrip.scenario import Scenario
+from knifegrip.scenario import Scenario, override
 from knifegrip.sim.pivot_episode import PHASES
 
 
@@ -58,15 +58,23 @@ def test_every_tick_is_split_into_controller_and_planning(recorded):
 
 
 def test_phase_2_is_recorded_with_its_restore_and_retraced():
-    """--phases all: phase 2 rewinds once (the paper's release is tried from a saved state);
-    the replay sets the same state at the same step and still ends bit for bit where the
-    episode ended."""
-    inst = bench._instrumented(bench.scenario("chef", "all"))
+    """With the paper's release tried (a what-if from a saved state, off by default) phase 2
+    rewinds once; the replay sets the same state at the same step and still ends bit for bit
+    where the episode ended."""
+    inst = bench._instrumented(override(bench.scenario("chef", "all"), {"grasp.try_release": True}))
     rec = inst.recorder
     assert rec.restores and not rec.control[min(rec.restores)]  # the step after a restore has no tick
     assert set(PHASES) < set(inst.phase_us)
     _, identical, _ = bench._replay(rec)
     assert identical
+
+
+def test_the_default_episode_never_sets_the_simulation_state_after_reset():
+    """Honest physics: every phase of the default episode (the disturbance search aside, whose
+    trials start from the restored held state by the issue's definition) only steps."""
+    inst = bench._instrumented(bench.scenario("chef", "all"))
+    assert inst.report["success"] and not inst.recorder.restores
+    assert "release" not in inst.phase_us
 
 
 def test_compare_reports_speed_ups_both_ways():

@@ -202,14 +202,14 @@ def test_the_time_series_holds_phase_two_after_phase_one(chef_phase2, tmp_path):
 def test_a_release_that_holds_goes_on_to_reorient_and_is_undone_when_that_moves_the_knife():
     # The utility knife at the defaults: with thumb and index open, the palm and fingers 3-5 keep
     # the knife (0.9 mm / 2.1° relative to the board), so the paper's reorient (III-C) starts;
-    # fingers 3-5 follow the turning palm on their compliant joint targets instead of keeping
-    # their tips in place, and the knife turns with the hand past issue 4's 5° stillness bound.
-    # The episode undoes the attempt and carries on from the caged state, the pinch kept.
+    # fingers 3-5 hold their tips, but the turning palm's proximal links drag the knife with the
+    # hand past issue 4's 5 mm / 5° stillness bound. The what-if (`try_release`) undoes the
+    # attempt and carries on from the caged state, the pinch kept.
     scenario = Scenario(knife="utility")
     scene = compile_scene(scenario.scene_config())
     pivot = run_pivot(scene, scenario.pivot_settings())
     assert pivot.success, pivot.reason
-    run = run_power_grasp(scene, pivot, GraspSettings(power_route=True), stop_after="grasp")
+    run = run_power_grasp(scene, pivot, GraspSettings(try_release=True, power_route=True), stop_after="grasp")
     names = [p.name for p in run.phases]
     assert names[names.index("release") + 1] == "reorient"
     reorient = next(p for p in run.phases if p.name == "reorient")

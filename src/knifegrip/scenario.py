@@ -184,7 +184,8 @@ class GraspScenario(_Section):
     cage_margin_deg: Annotated[float, Field(ge=0, le=40)] = _GRASP.cage_margin_deg
     """How far below atan μ the cage brings ξ [deg]."""
     try_release: bool = _GRASP.try_release
-    """Try the paper's release of thumb and index (III-C) before falling back to the pinch-wrap."""
+    """Try the paper's release of thumb and index (III-C) from a saved state, undone unless it
+    ends in a power grasp (a what-if that rewinds the simulation; off by default)."""
     power_route: bool = _GRASP.power_route
     """After a release that holds, reorient the palm and enclose with thumb and index (III-C)."""
     reorient_hold_tips: bool = _GRASP.reorient_hold_tips

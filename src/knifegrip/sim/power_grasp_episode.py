@@ -7,7 +7,8 @@
   the pivot's last command (thumb normal force, index position), carried with the palm.
 * cage (III-B): the palm turns about the horizontal axis through the knife's point p0 that
   lowers the palm's centre, until tan ξ < μ with a margin (ξ: angle of p_h − p0 to the board).
-* release (III-C): thumb and index open under joint PD while palm and fingers 3-5 hold. If the
+* release (III-C; only with `try_release`, a what-if that rewinds the simulation): thumb and
+  index open under joint PD while palm and fingers 3-5 hold. If the
   knife slides or turns more than `drop_m` / `drop_deg` relative to the palm, or leaves the
   hand, the paper's route has failed; the episode then restores the state saved at the end of
   the cage (simulation and controllers) and continues on the fallback route (pinch and wrap
@@ -87,8 +88,13 @@ class GraspSettings:
     cage_duration: float = 1.5
     dwell: float = 0.3
     """Stillness after each arm move before its completion is judged [s]."""
-    try_release: bool = True
-    """Try the paper's release of thumb and index (III-C) before falling back."""
+    try_release: bool = False
+    """Try the paper's release of thumb and index (III-C) from a saved state. A what-if, off by
+    default: unless it ends in a power grasp the attempt is undone by restoring the caged state
+    (simulation and controllers), a write of the knife's and the robot's state that no real
+    system can make, and with `power_route` off it always is. The grasp the episode then keeps
+    is the one it forms without the attempt, bit for bit (the restore replays exactly); only
+    `release_*` and `phase2_knife_motion_*` report the attempt."""
     release_duration: float = 0.6
     release_check: float = 0.5
     """Time after the release the knife must stay in the hand [s]."""
