@@ -85,6 +85,8 @@ def test_present_reaches_the_cutting_ready_pose_and_the_hold_keeps_it(chef_phase
     assert grasp.metrics["grasp_shape"] == "palm and 5 digits (th ff mf rf lf)"
     links = set(grasp.metrics["power_grasp_links"])
     assert "rh_C_lfmetacarpal" in links and {"rh_C_thdistal", "rh_C_ffdistal"} <= links
+    # a power grasp after the tighten: no palm seat, no rewrap (those are for the paring's kind)
+    assert not {"palm_seat", "rewrap"} & {p.name for p in grasp.phases} and "seat" not in grasp.metrics
 
 
 def test_present_turn_ends_cutting_ready_and_spares_the_pinch_line():

@@ -187,6 +187,9 @@ class GraspScenario(_Section):
     """Try the paper's release of thumb and index (III-C) before falling back to the pinch-wrap."""
     power_route: bool = _GRASP.power_route
     """After a release that holds, reorient the palm and enclose with thumb and index (III-C)."""
+    seat: bool = _GRASP.seat
+    """When the tightened grasp is not a power grasp, seat the palm on the handle and close again
+    the fingers of 3-5 that lost it (phases palm_seat, rewrap)."""
     tighten_wrap_torque_Nm: Annotated[float, Field(ge=0, le=1)] = _GRASP.tighten_wrap_torque
     """Press of the wrapped joints in the tighten, on the board [N m]."""
     lift_squeeze_N: Annotated[float, Field(gt=0, le=40)] = _GRASP.lift_squeeze
@@ -202,7 +205,7 @@ class GraspScenario(_Section):
     def to_settings(self) -> GraspSettings:
         return replace(_GRASP, wrap=replace(_GRASP.wrap, speed=self.wrap_speed), wrap_squeeze=self.wrap_squeeze_N,
                        cage_margin_deg=self.cage_margin_deg, try_release=self.try_release,
-                       power_route=self.power_route, tighten_wrap_torque=self.tighten_wrap_torque_Nm,
+                       power_route=self.power_route, seat=self.seat, tighten_wrap_torque=self.tighten_wrap_torque_Nm,
                        lift_squeeze=self.lift_squeeze_N, lift_wrap_torque=self.lift_wrap_torque_Nm,
                        lift_height=self.lift_height_m, lift_duration=self.lift_duration,
                        present_duration=self.present_duration, hold=self.hold)

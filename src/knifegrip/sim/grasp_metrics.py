@@ -80,7 +80,7 @@ def grasp_metrics(ep, board_ref) -> dict:
     # release, reorient and enclose (attempts count, undone or not) and tighten; the cage turns the knife
     # with the hand about its point on purpose: there the point's slip on the board is what counts
     worst_m = worst_deg = 0.0
-    for name in ("wrap", "release", "reorient", "enclose", "tighten"):
+    for name in ("wrap", "release", "reorient", "enclose", "tighten", "palm_seat", "rewrap"):
         m, d = _motion_vs_board(log, log.rows(name), probes)
         out[f"{name}_knife_motion_m"], out[f"{name}_knife_motion_deg"] = m, d
         worst_m, worst_deg = max(worst_m, m), max(worst_deg, d)
@@ -90,10 +90,12 @@ def grasp_metrics(ep, board_ref) -> dict:
         out["cage_knife_vs_palm_m"], out["cage_knife_vs_palm_deg"] = _drift_vs_palm(log, cage)
         out["cage"] = getattr(ep, "cage", None)
     out["phase2_knife_motion_m"], out["phase2_knife_motion_deg"] = worst_m, worst_deg
+    if getattr(ep, "seat", None) is not None:  # the palm seat and rewrap ran (fallback route)
+        out["seat"] = ep.seat
     wrap = log.rows("wrap")
     if len(wrap):
         out["wrap_links"] = links_touching(ep, wrap[-1])
-    grasp = np.concatenate([log.rows(name) for name in ("enclose", "tighten")])
+    grasp = np.concatenate([log.rows(name) for name in ("enclose", "tighten", "palm_seat", "rewrap")])
     if len(grasp):  # issue 4: the links touching at the end of phase 5 (the grasp formed)
         out["power_grasp_links"] = links_touching(ep, int(grasp.max()))
     if getattr(ep, "grasp_shape", None) is not None:

@@ -18,6 +18,12 @@
   the line from their open posture through the pinch posture until one of their links touches.
   A power grasp needs the palm and four fingers, the thumb among them, on the handle; short of
   that, or if the knife moves or leaves the hand, the attempt is undone like a failed release.
+* palm_seat, rewrap (the fallback route, only when the tightened grasp is not a power grasp):
+  if no palm link touches the handle, the arm moves the palm toward it (along the line from the
+  palm's nearest point to the handle's in the controller's own model, at most `seat_travel`,
+  stopping at the palm's first touch), the thumb and index fingertip targets kept in place in
+  the world; then the fingers of 3-5 none of whose links touch the handle any more close again
+  (the wrap's closer). The grasp is judged at the end of the last of them.
 * lift: the palm rises `lift_height`; present: it turns about the knife's centre of mass until
   the blade plane is vertical, edge down, spine horizontal; hold_present: `hold` s still.
 
@@ -52,7 +58,8 @@ from knifegrip.sim.poses import TurnAbout, still
 from knifegrip.sim.scene import Scene
 from knifegrip.sim.shadow_hand import HAND_JOINTS
 
-PHASES2 = ("wrap", "cage", "release", "reorient", "enclose", "tighten", "lift", "present", "hold_present")
+PHASES2 = ("wrap", "cage", "release", "reorient", "enclose", "tighten", "palm_seat", "rewrap", "lift", "present",
+           "hold_present")
 WRAP_FINGERS = ("mf", "rf", "lf")
 HOLDING_TICKS = 50
 """The grasp's links are those touching on a quarter of the phase's last 50 ticks (0.1 s)."""
@@ -160,12 +167,29 @@ class GraspSettings:
     (None: `lift_wrap_torque` from the tighten on). The harder press slides the point on the
     board while it is still on it: tighten at 0.4 N m, chef 18.0 mm / 4.5°, bread 11.6, nakiri
     11.6 mm; at 0.2 N m 11.2, 8.5, 6.9 mm, disturbance limits within a step of 0.4's."""
-    pushback_phases: tuple[str, ...] = ("wrap", "cage", "release", "tighten")
+    pushback_phases: tuple[str, ...] = ("wrap", "cage", "release", "tighten", "palm_seat", "rewrap")
     """The phases `index_pushback` acts in."""
     pushback_fade_lift: bool = True
     """The push-back of the phase before the lift fades out linearly over the lift."""
     tighten: float = 1.0
     """Ramp time of the squeeze and of the wrap torque (or opening) before the lift [s]."""
+    seat: bool = True
+    """When the tightened grasp is not a power grasp: seat the palm on the handle (if it does not
+    touch it) and close again the fingers of 3-5 that lost it (`palm_seat`, `rewrap`). Paring:
+    the tighten's press rolls the handle toward the palm but ends with the palm 0.3 mm off it
+    and the ring and little fingers off the handle; seated and rewrapped it is held by the palm
+    and all five digits. A power grasp after the tighten skips both (the other built-ins)."""
+    seat_travel: float = 0.003
+    """[m] Farthest the palm moves toward the handle in `palm_seat` (paring at μ = 1.5: 2.2 mm)."""
+    seat_speed: float = 0.002
+    """[m/s]"""
+    seat_dwell: float = 0.2
+    """[s] Stillness after the palm's first touch (or its full travel), and after the rewrap's
+    fingers have stopped, before the grasp is judged (at least `HOLDING_TICKS` ticks). The
+    rewrapped joints keep the closer's touch press (`wrap.squeeze`) until the lift ramps them
+    to `lift_wrap_torque` with the others: pressing them with the tighten's 0.2 N m pushed the
+    paring's handle off the palm again (knife motion from the start of the tighten to the end of
+    the rewrap 6.5 mm / 4.7°; 0.1 N m 4.9 mm / 3.8°; the touch press 4.4 mm / 3.3°)."""
 
 
 @dataclass
@@ -707,7 +731,16 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
         return fail(ep.phases[-1].reason)
     if grasp_type != "power":
         # the pinch kept, fingers 3-5 wrapped: a power grasp if the palm and four digits hold it
-        ep.grasp_shape = power_grasp_shape(links_holding(ep, ep.log.rows("tighten")[-HOLDING_TICKS:]))
+        last = "tighten"
+        ep.grasp_shape = power_grasp_shape(links_holding(ep, ep.log.rows(last)[-HOLDING_TICKS:]))
+        if s.seat and not ep.grasp_shape[0] and grasp_type == "fallback pinch-wrap":
+            last, stops = _seat(ep, on_board)
+            if not ep.phases[-1].success:
+                return fail(ep.phases[-1].reason)
+            # the lift ramps the rewrapped joints on from where the rewrap left them
+            ref0.update({c: v - extra for c, v in stops.items()})
+            touched |= set(stops)
+            ep.grasp_shape = power_grasp_shape(links_holding(ep, ep.log.rows(last)[-HOLDING_TICKS:]))
         if ep.grasp_shape[0]:
             grasp_type = "power"
             ep.grasp_route = "pinch kept, fingers 3-5 and palm wrapped"
@@ -940,6 +973,140 @@ def _reorient_and_enclose(ep: _Episode) -> dict:
         ep.phases[-1].success = False
         ep.phases[-1].reason = out["reason"]
     return out
+
+
+def _recently_touching(ep: _Episode, slots: list[int]) -> bool:
+    """Whether one of the tactile `slots` sensed the knife in the last `HOLDING_TICKS` ticks
+    (the log's link forces are the tactile readings; wrapped links chatter, so one tick is not
+    enough to say a link is off the handle)."""
+    log = ep.log
+    recent = log.link_force[max(log.n - HOLDING_TICKS, 0):log.n][:, slots]
+    return bool((recent > ep.settings.wrap.touch).any())
+
+
+def _seat(ep: _Episode, check: Callable[[], str]) -> tuple[str, dict[int, float]]:
+    """`palm_seat` if no palm link touches the handle, then `rewrap` for the fingers of 3-5 none
+    of whose links touch it, each ending early if `check()` names a failure (the knife off the
+    board or out of the hand). Returns the last phase run and the rewrapped joints' targets
+    (column -> rad, followers included)."""
+    from knifegrip.sim.grasp_metrics import PALM_LINKS  # noqa: PLC0415
+
+    last = "tighten"
+    ep.seat = {"travel_m": 0.0, "rewrap": []}
+    if not _recently_touching(ep, [ep.slot[n] for n in PALM_LINKS]):
+        if not _palm_seat(ep, check):
+            return "palm_seat", {}
+        last = "palm_seat"
+    fingers = wrap_joints(ep)
+    lost = {f: js for f, js in fingers.items() if not _recently_touching(ep, list(js[0].descendant_slots))}
+    if not lost:
+        return last, {}
+    return "rewrap", _rewrap(ep, lost, check)
+
+
+def _palm_to_handle(ep: _Episode, reach: float = 0.02) -> np.ndarray | None:
+    """Unit direction (world) from the palm's point nearest the knife to the knife's nearest
+    point, in the controller's own model: the robot at its encoders and the knife at its vision
+    pose (its shape is known, as the planner knows it), in a scratch copy of the robot model's
+    data. None if no palm link is within `reach` [m] of the knife."""
+    from knifegrip.sim.grasp_metrics import PALM_LINKS  # noqa: PLC0415
+
+    m = ep.robot.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = ep.robot.data.qpos
+    adr = int(m.jnt_qposadr[m.body_jntadr[ep.scene.knife_body_id]])
+    r = ep.reading
+    d.qpos[adr:adr + 3] = r.knife_pos
+    mujoco.mju_mat2Quat(d.qpos[adr + 3:adr + 7], np.ascontiguousarray(r.knife_rot).reshape(9))
+    mujoco.mj_kinematics(m, d)
+    best, fromto = reach, np.zeros(6)
+    direction = None
+    for name in PALM_LINKS:
+        for g in ep.knife_geoms:
+            gap = mujoco.mj_geomDistance(m, d, m.geom(name).id, g, reach, fromto)
+            span = fromto[3:] - fromto[:3]
+            if 0.0 < gap < best and np.linalg.norm(span) > 1e-9:
+                best, direction = gap, span / np.linalg.norm(span)
+    return direction
+
+
+def _palm_seat(ep: _Episode, check: Callable[[], str]) -> bool:
+    """The arm moves the palm toward the handle (`_palm_to_handle`, else along the palm normal)
+    at `seat_speed`, at most `seat_travel`, until a palm link senses the knife, then dwells. The
+    thumb's and the index's fingertip targets stay where they are in the world (the palm moves,
+    not the knife); fingers 3-5 keep their joint targets. The palm stops advancing if the knife
+    moves more than `release_still_m` / `_deg` relative to the board (issue 4's bound until the
+    grasp is formed). Toward the handle rather than along the normal: a short handle stops at
+    the palm box's distal edge, 34-37° from the normal toward the fingers (paring at μ = 1.5:
+    3 mm along the normal left a 0.1 mm gap, 2.2 mm toward the handle touched)."""
+    from knifegrip.sim.grasp_metrics import PALM_LINKS  # noqa: PLC0415
+
+    s = ep.settings
+    slots = [ep.slot[n] for n in PALM_LINKS]
+    p0, R = ep.palm_target.position.copy(), ep.palm_target.rotation.copy()
+    toward = _palm_to_handle(ep)
+    normal = R @ np.array([0.0, -1.0, 0.0]) if toward is None else toward
+    ep.seat["direction_in_palm"] = (R.T @ normal).tolist()
+    c = ep._cmd_palm
+    thumb_w, index_w = p0 + R @ c["thumb_point"], p0 + R @ c["index_point"]
+    probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
+    ref_rot = ep.reading.knife_rot.copy()
+    ref_pts = ep.reading.knife_pos + probes @ ref_rot.T
+    t0 = float(ep.data.time)
+    state = {"stop": None, "d": 0.0, "why": ""}
+    bound_m = s.release_still_m if s.release_still_m is not None else math.inf
+
+    def target(t: float):
+        if state["stop"] is None:
+            state["d"] = min(s.seat_speed * (t - t0), s.seat_travel)
+        p = p0 + state["d"] * normal
+        c["thumb_point"], c["index_point"] = R.T @ (thumb_w - p), R.T @ (index_w - p)
+        ep.palm_target = still(p, R)
+        return ep.palm_target
+
+    def seated() -> str | None:
+        k = ep.reading
+        if state["stop"] is None:
+            moved = float(np.max(np.linalg.norm(k.knife_pos + probes @ k.knife_rot.T - ref_pts, axis=1)))
+            if (k.tactile_normal_force[slots] > s.wrap.touch).any():
+                state["why"] = "the palm touches the handle"
+            elif moved > bound_m or _rotation_deg(k.knife_rot @ ref_rot.T) > s.release_still_deg:
+                state["why"] = "the knife moved with the palm"
+            elif state["d"] >= s.seat_travel - 1e-12:
+                state["why"] = "full travel, no palm touch"
+            if state["why"]:
+                state["stop"] = float(ep.data.time)
+        if state["stop"] is not None and ep.data.time >= state["stop"] + s.seat_dwell - 1e-9:
+            return f"palm moved {1000 * state['d']:.1f} mm toward the handle: {state['why']}"
+        return None
+
+    ok = ep.run_phase("palm_seat", target, seated, s.seat_travel / s.seat_speed + s.seat_dwell + 0.5, check)
+    ep.seat["travel_m"] = state["d"]
+    return ok
+
+
+def _rewrap(ep: _Episode, lost: dict[str, list[WrapJoint]], check: Callable[[], str]) -> dict[int, float]:
+    """The wrap's closer again on the fingers in `lost`, each joint from where it is (stopping on
+    a touch, its limit or a block), then a dwell. Returns the targets (column -> rad, followers
+    included) of the joints that ended past 0.05 rad (the ones the lift presses harder)."""
+    s = ep.settings
+    closer = WrapCloser(lost, ep.reading.hand_q, s.wrap)
+    ep.seat["rewrap"] = sorted(lost)
+    done_at = [None]
+    stops: dict[int, float] = {}
+
+    def rewrapped() -> str | None:
+        refs = closer.update(ep.reading)
+        ep.set_refs(refs)
+        if closer.done and done_at[0] is None:
+            done_at[0] = float(ep.data.time)
+            stops.update({c: v for c, v in refs.items() if ep.reading.hand_q[c] > 0.05})
+        if done_at[0] is not None and ep.data.time >= done_at[0] + s.seat_dwell - 1e-9:
+            return "; ".join(f"{f}: {'/'.join(r)}" for f, r in closer.stop_reason.items())
+        return None
+
+    ep.run_phase("rewrap", lambda t: ep.palm_target, rewrapped, s.wrap_timeout, check)
+    return stops
 
 
 def _columns(ep: _Episode, fingers: tuple[str, ...]) -> np.ndarray:

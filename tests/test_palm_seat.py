@@ -1,0 +1,74 @@
+"""The palm seat and rewrap on the paring knife: its 95 mm handle ends the tighten 0.3 mm off the
+palm with the ring and little fingers off it; seated and rewrapped, the palm and five digits hold it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from knifegrip.geometry import handle_end
+from knifegrip.scenario import Scenario
+from knifegrip.sim.grasp_metrics import PALM_LINKS
+from knifegrip.sim.pivot_episode import run_pivot
+from knifegrip.sim.power_grasp_episode import GraspSettings, run_power_grasp
+from knifegrip.sim.scene import compile_scene
+
+
+def _paring(settings: GraspSettings | None = None, stop_after: str = "hold"):
+    scenario = Scenario(knife="paring")
+    scene = compile_scene(scenario.scene_config())
+    pivot = run_pivot(scene, scenario.pivot_settings())
+    assert pivot.success, pivot.reason
+    return scene, run_power_grasp(scene, pivot, settings or scenario.grasp.to_settings(), stop_after=stop_after)
+
+
+@pytest.fixture(scope="module")
+def paring_phase2():
+    return _paring()
+
+
+def test_the_palm_seat_and_rewrap_make_the_paring_grasp_a_power_grasp(paring_phase2):
+    _, grasp = paring_phase2
+    names = [p.name for p in grasp.phases]
+    assert names.index("tighten") < names.index("palm_seat") < names.index("rewrap") < names.index("lift")
+    seat = next(p for p in grasp.phases if p.name == "palm_seat")
+    assert "the palm touches the handle" in seat.reason
+    assert grasp.metrics["seat"]["travel_m"] <= 0.003 + 1e-9  # a guarded move, not a push
+    assert set(grasp.metrics["seat"]["rewrap"]) == {"rf", "lf"}  # the two fingers that lost the handle
+    assert grasp.success and grasp.grasp_type == "power"
+    assert grasp.metrics["grasp_route"] == "pinch kept, fingers 3-5 and palm wrapped"
+    assert grasp.metrics["grasp_shape"] == "palm and 5 digits (th ff mf rf lf)"
+    assert set(PALM_LINKS) & set(grasp.metrics["power_grasp_links"])
+
+
+def test_the_knife_stays_still_on_the_board_from_the_tighten_to_the_end_of_the_rewrap(paring_phase2):
+    scene, grasp = paring_phase2
+    m = grasp.metrics
+    for phase in ("tighten", "palm_seat", "rewrap"):  # issue 4: 5 mm / 5° relative to the board
+        assert m[f"{phase}_knife_motion_m"] < 0.005 and m[f"{phase}_knife_motion_deg"] < 5.0
+    # and all three together, from the tighten's start (measured 4.4 mm / 3.3°)
+    log = grasp.log
+    rows = np.concatenate([log.rows(p) for p in ("tighten", "palm_seat", "rewrap")])
+    probes = np.array([grasp.episode.point_k, handle_end(scene.config.knife)])
+    i0 = rows[0]
+    start = log.knife_pos[i0] + probes @ log.knife_rot[i0].T
+    moved = max(np.linalg.norm(log.knife_pos[i] + probes @ log.knife_rot[i].T - start, axis=1).max() for i in rows)
+    turned = max(np.degrees(np.linalg.norm(Rotation.from_matrix(log.knife_rot[i] @ log.knife_rot[i0].T).as_rotvec()))
+                 for i in rows)
+    assert moved < 0.005 and turned < 5.0
+
+
+def test_the_palm_keeps_the_paring_knife_through_the_lift_present_and_hold(paring_phase2):
+    _, grasp = paring_phase2
+    m = grasp.metrics
+    assert m["lift_height_m"] >= 0.10 and m["present_pose_error_deg"] <= 10.0
+    assert m["hold_drift_m"] < 0.005 and m["hold_drift_deg"] < 3.0
+    assert set(PALM_LINKS) & set(m["hold_links"]) and "rh_C_thdistal" in m["hold_links"]
+
+
+def test_without_the_seat_the_paring_grasp_has_no_palm():
+    _, grasp = _paring(GraspSettings(seat=False), stop_after="grasp")
+    assert grasp.success and grasp.grasp_type == "fallback pinch-wrap"
+    assert grasp.metrics["grasp_shape"].startswith("no palm")
+    assert not {"palm_seat", "rewrap"} & {p.name for p in grasp.phases}
