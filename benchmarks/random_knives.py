@@ -1,12 +1,16 @@
 """Phase 1 on seeded random kitchen knives at the default parameters: does the strategy generalise?
 
-    .venv/bin/python benchmarks/random_knives.py [--knives 16] [--seed 1000] > table.md
+    .venv/bin/python benchmarks/random_knives.py [--knives 16] [--seed 1000] [--phases all [--disturbance]] > table.md
 
 Each knife is drawn from the ranges of real kitchen knives (../shared/reference/knives.md): steel blade
 80-300 mm long, 15-90 mm high, 1.5-3 mm thick, pointed or square tip; handle 90-140 mm long,
 18-30 mm high, 12-25 mm thick, oval or box, 600-1400 kg/m³. Each runs phase 1 once
 (μ = 1, μ_board = 0.05, η = 0.005) on two workers. The script prints one markdown table: pass, or
 refused before lifting with the strategy's reason, or a controller failure with its reason.
+With ``--phases all`` each knife runs the whole episode of `knifegrip run` instead (its knife
+written to a knife file), and the table gives issue 4's metrics: the grasp, the phase-2 motion,
+the lift, the hold drift and, with ``--disturbance``, the smallest disturbance limit over the
+knife's weight (forces) and over weight × 0.05 m (torques).
 """
 
 from __future__ import annotations
@@ -53,16 +57,61 @@ def one(seed: int) -> str:
             f"{m['torque_saturation_fraction']:.3f} | {verdict} | {'' if ok else reason[:110]} |")
 
 
+def one_episode(seed: int, disturbance: bool) -> str:
+    import tempfile  # noqa: PLC0415 (in the worker)
+    from pathlib import Path  # noqa: PLC0415
+
+    import tomli_w  # noqa: PLC0415
+
+    from knifegrip.episode import run_scenario  # noqa: PLC0415
+    from knifegrip.scenario import Scenario  # noqa: PLC0415
+
+    spec = random_knife(seed)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / f"{spec.name}.toml"
+        path.write_text(tomli_w.dumps(spec.model_dump(mode="json")))
+        r = run_scenario(Scenario(knife=str(path), phases="all", disturbance=disturbance), out=None)
+    m, b, h = r["metrics"], spec.blade, spec.handle
+    weight = r["knife"]["mass_kg"] * 9.81
+    verdict = "pass" if r["success"] else ("refused" if r["reason"].startswith("refused before lifting")
+                                           else f"**fails** ({r['failure_phase']})")
+
+    def mm_deg(a: str, b: str) -> str:
+        return "–" if m.get(a) is None else f"{1000 * m[a]:.1f} / {m[b]:.1f}"
+
+    limits = m.get("disturbance_limits") or {}
+    forces = [v for k, v in limits.items() if k.endswith("_N")]
+    torques = [v for k, v in limits.items() if k.endswith("_Nm")]
+    ratios = "–" if not limits else f"{min(forces) / weight:.1f} / {min(torques) / (0.05 * weight):.1f}"
+    lift = "–" if m.get("lift_height_m") is None else f"{1000 * m['lift_height_m']:.0f}"
+    return (f"| {seed} | {b.tip} | {h.shape} | {1000 * b.length:.0f} × {1000 * b.height:.0f} | "
+            f"{1000 * h.length:.0f} × {1000 * h.height:.0f} × {1000 * h.thickness:.0f} | {r['pinch'].get('family', '–') if r.get('pinch') else '–'} | "
+            f"{verdict} | {m.get('grasp_type') or '–'} | {mm_deg('phase2_knife_motion_m', 'phase2_knife_motion_deg')} | "
+            f"{lift} | {mm_deg('hold_drift_m', 'hold_drift_deg')} | {ratios} | {'' if r['success'] else r['reason'][:110]} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--knives", type=int, default=16)
     parser.add_argument("--seed", type=int, default=1000, help="the first knife's seed; the others follow")
+    parser.add_argument("--phases", choices=("pivot", "all"), default="pivot",
+                        help="phase 1 only (default) or the whole episode")
+    parser.add_argument("--disturbance", action="store_true", help="with --phases all: the disturbance test too")
+    parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    print("| seed | tip | handle | blade [mm] | handle [mm] | mass [kg] | window [N] | squeeze [N] | slip [mm] "
-          "| saturation | verdict | reason |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    with ProcessPoolExecutor(2) as pool:
-        for line in pool.map(one, range(args.seed, args.seed + args.knives)):
+    seeds = range(args.seed, args.seed + args.knives)
+    if args.phases == "all":
+        print("| seed | tip | handle | blade [mm] | handle [mm] | pinch | verdict | grasp | phase-2 motion mm / ° "
+              "| lift mm | hold drift mm / ° | least limit / target (force / torque) | reason |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        jobs, extra = one_episode, [[args.disturbance] * args.knives]
+    else:
+        print("| seed | tip | handle | blade [mm] | handle [mm] | mass [kg] | window [N] | squeeze [N] | slip [mm] "
+              "| saturation | verdict | reason |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+        jobs, extra = one, []
+    with ProcessPoolExecutor(args.workers) as pool:
+        for line in pool.map(jobs, seeds, *extra):
             print(line, flush=True)
 
 

@@ -16,7 +16,7 @@ What a run writes into its directory::
 
 Report keys: success, reason, failure_phase (the phase that ended a failed episode, "invariants"
 when phase 1 ran but failed the judge), phases [{name, success, t_start, t_end, reason}], metrics, knife,
-params, scenario, timing {wall_s, sim_s, realtime_factor[, video_wall_s]}, versions, outputs,
+params, scenario, timing {wall_s (the episode, phase 2 included), sim_s, realtime_factor[, disturbance_wall_s, video_wall_s]}, versions, outputs,
 final_grasp (with outputs.html); phase 1 adds pinch and squeeze_window.
 """
 
@@ -133,11 +133,14 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     phase2 = None
     log = result.log
     meta_extra: dict = {}
+    wall_s, search_s = result.wall_s, 0.0
     if scenario.phases in PHASE2_STOPS and result.success:
         from knifegrip.sim.power_grasp_episode import run_power_grasp  # noqa: PLC0415
 
+        start = time.perf_counter()
         grasp = run_power_grasp(built, result, scenario.grasp.to_settings(), observer=observer,
                                 stop_after=PHASE2_STOPS[scenario.phases])
+        wall_s += time.perf_counter() - start
         records += grasp.phases
         from knifegrip.geometry import mass_properties  # noqa: PLC0415
         from knifegrip.sim.grasp_timeseries import merge_logs  # noqa: PLC0415
@@ -152,7 +155,19 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
         if grasp.success and scenario.disturbance and scenario.phases == "all":
             from knifegrip.sim.disturbance import disturbance_limits  # noqa: PLC0415
 
+            start = time.perf_counter()
             phase2.update(disturbance_limits(grasp.episode))
+            search_s = time.perf_counter() - start
+        if success and grasp.success:
+            # issue 4's criteria on the grasp the phases formed (report/grasp_report.py)
+            from knifegrip.geometry import mass_properties  # noqa: PLC0415
+            from knifegrip.report.grasp_report import judge_grasp  # noqa: PLC0415
+
+            weight = mass_properties(knife).mass * float(np.linalg.norm(built.model.opt.gravity))
+            ok, why, at = judge_grasp(phase2, weight, scenario.limits.to_grasp_limits())
+            if not ok:
+                success, reason, failure_phase = False, f"phase 2: {why}", at
+                phase2["success"], phase2["reason"] = False, why
         result.sim_s = float(result.extra["state"]["data"].time)
     phases = [{"name": p.name, "success": p.success, "t_start": p.t_start, "t_end": p.t_end, "reason": p.reason}
               for p in records]
@@ -173,7 +188,7 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
             "paper_model": {"f_min_N": window.paper_f_min, "f_max_N": window.paper_f_max, "feasible": window.paper_feasible},
             "hand_strength": None if strength is None else {
                 "f_max_N": strength.force, "finger": strength.finger, "motor": strength.motor}},
-        "timing": _timing(result.wall_s, result.sim_s),
+        "timing": _timing(wall_s, result.sim_s) | ({"disturbance_wall_s": search_s} if search_s else {}),
     }
     if phase2 is not None:
         report["phase2"] = phase2

@@ -19,7 +19,7 @@ import math
 import re
 import tomllib
 from collections.abc import Callable, Mapping
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -31,6 +31,7 @@ from knifegrip.control.arm_controller import ArmControllerConfig
 from knifegrip.control.finger_controller import FingerGains
 from knifegrip.errors import InputError, ParameterError
 from knifegrip.geometry import KnifeSpec, handle_end, point_p0, resolve_knife
+from knifegrip.report.grasp_report import GraspLimits
 from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.report.render import DEFAULT_CAMERA
 from knifegrip.sim.contact import ContactSettings
@@ -40,7 +41,7 @@ from knifegrip.sim.scene import BoardGeometry, Camera, SceneConfig
 
 _TIMING, _FINGERS, _ARM = PivotTiming(), FingerGains(), ArmControllerConfig()
 _PIVOT, _LIMITS, _CONTACT = PivotSettings(), PivotLimits(), ContactSettings()
-_GRASP = GraspSettings()
+_GRASP, _GRASP_LIMITS = GraspSettings(), GraspLimits()
 
 PINCH_ORDER = {"auto": ("palm", "fingers"), "palm": ("palm",), "fingers": ("fingers",)}
 """The pinch families `pivot.pinch_family` lets the planner try, in order."""
@@ -216,15 +217,32 @@ class GraspScenario(_Section):
 
 
 class LimitsScenario(_Section):
-    """The phase-1 invariants the judge checks (`PivotLimits`)."""
+    """The invariants the judges check: phase 1's (`PivotLimits`) and issue 4's criteria for
+    phase 2 (`GraspLimits`)."""
 
     tip_slip_m: Positive = _LIMITS.tip_slip_m
     contact_loss_s: Positive = _LIMITS.contact_loss_s
     pivot_angle_error_deg: Positive = _LIMITS.pivot_angle_error_deg
     knife_motion_before_pivot_m: Positive = _LIMITS.knife_motion_before_pivot_m
+    phase2_motion_m: Positive = _GRASP_LIMITS.phase2_motion_m
+    """Knife motion relative to the board from the wrap to the grasp formed [m]."""
+    phase2_motion_deg: Positive = _GRASP_LIMITS.phase2_motion_deg
+    min_lift_m: NonNegative = _GRASP_LIMITS.min_lift_m
+    """Lowest knife point above the board after the lift, at least [m]."""
+    hold_drift_m: Positive = _GRASP_LIMITS.hold_drift_m
+    hold_drift_deg: Positive = _GRASP_LIMITS.hold_drift_deg
+    power_grasp: bool = _GRASP_LIMITS.power_grasp
+    """Whether a grasp other than a power grasp fails the episode."""
+    disturbance_force_weights: NonNegative = _GRASP_LIMITS.disturbance_force_weights
+    """Each force limit of the disturbance test at least this many knife weights."""
+    disturbance_torque_arm_m: NonNegative = _GRASP_LIMITS.disturbance_torque_arm_m
+    """Each torque limit at least the knife's weight times this arm [m]."""
 
     def to_limits(self) -> PivotLimits:
-        return PivotLimits(**self.model_dump())
+        return PivotLimits(**{f.name: getattr(self, f.name) for f in fields(PivotLimits) if f.name in type(self).model_fields})
+
+    def to_grasp_limits(self) -> GraspLimits:
+        return GraspLimits(**{f.name: getattr(self, f.name) for f in fields(GraspLimits)})
 
 
 class OutputsScenario(_Section):

@@ -1,7 +1,8 @@
 """`report.html`: one self-contained page per run, from its `report.json` and the files beside it.
 
 The page holds the scenario, the phase timeline, the metrics with pass or fail against the
-thresholds of `knifegrip.report.pivot_report.PivotLimits`, the plots (embedded as base64 PNG),
+thresholds of `knifegrip.report.pivot_report.PivotLimits` and, for phase 2, issue 4's
+criteria (`knifegrip.report.grasp_report.GraspLimits`), the plots (embedded as base64 PNG),
 a picture of the final state (`final_grasp.png`, embedded) and a link to `episode.mp4` when
 the run wrote one. It loads nothing from the network. Written with a jinja2 template
 (`templates/report.html.j2`, autoescaped: knife names come from user files).
@@ -11,68 +12,17 @@ from __future__ import annotations
 
 import base64
 import json
-from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescape
 
-from knifegrip.report.pivot_report import PivotLimits
+from knifegrip.report.thresholds import grasp_limits_of, grasp_thresholds, limits_of, thresholds
 
 REPORT_HTML = "report.html"
 FINAL_GRASP_PNG = "final_grasp.png"
 VIDEO_MP4 = "episode.mp4"
 PHASE_COLOURS = ("#8fb3de", "#e7b67a", "#93c98d", "#cf9bd3", "#d9d27a", "#8fcfcf", "#e59a9a")
-
-
-@dataclass(frozen=True)
-class Threshold:
-    """One invariant of a metric, shown as a row of the metrics table."""
-
-    key: str
-    label: str
-    op: str
-    """"<=", ">" or "is"."""
-    bound: float | bool
-    unit: str = ""
-    scale: float = 1.0
-    """Display value = SI value x scale."""
-
-    def passes(self, value: Any) -> bool:
-        if self.op == "is":
-            return value is self.bound
-        if value is None:
-            return False
-        return value <= self.bound if self.op == "<=" else value > self.bound
-
-    def limit_text(self) -> str:
-        if self.op == "is":
-            return "yes" if self.bound else "no"
-        sign = "≤" if self.op == "<=" else ">"
-        return f"{sign} {_number(self.bound * self.scale)} {self.unit}".rstrip()
-
-
-def thresholds(limits: PivotLimits) -> tuple[Threshold, ...]:
-    """The phase-1 invariants at `limits`, in the order the report shows them."""
-    return (
-        Threshold("knife_motion_before_pivot_m", "knife motion before the pivot", "<=",
-                  limits.knife_motion_before_pivot_m, "mm", 1e3),
-        Threshold("tip_slip_max_m", "point slip on the board", "<=", limits.tip_slip_m, "mm", 1e3),
-        Threshold("board_contact_lost_s", "longest loss of the board's support (f0 = 0) until the handle meets the hand",
-                  "<=", limits.contact_loss_s, "ms", 1e3),
-        Threshold("pinch_contact_lost_s", "longest loss of a pinching contact", "<=", limits.contact_loss_s, "ms", 1e3),
-        Threshold("pivot_angle_error_deg", "pivot angle error at the end", "<=", limits.pivot_angle_error_deg, "°"),
-        Threshold("handle_palm_contact", "handle touches the hand at the end", "is", True),
-        Threshold("torque_saturation_fraction", "ticks with a motor at its torque limit", "<=",
-                  limits.torque_saturation_fraction, "%", 100.0),
-    )
-
-
-def limits_of(report: dict) -> PivotLimits:
-    """The limits a report was judged with (those of its scenario), else the defaults."""
-    given = (report.get("scenario") or {}).get("limits") or {}
-    known = {f.name for f in fields(PivotLimits)}
-    return PivotLimits(**{k: v for k, v in given.items() if k in known})
 
 
 def _number(value: float) -> str:
@@ -109,18 +59,24 @@ def _data_uri(path: Path, mime: str) -> str:
 
 
 def _metric_rows(report: dict) -> list[dict[str, Any]]:
-    metrics = report.get("metrics") or {}
+    metrics = dict(report.get("metrics") or {})
+    for key, value in (metrics.get("disturbance_limits") or {}).items():
+        metrics[f"disturbance_limits.{key}"] = value
     rows, checked = [], set()
-    for th in thresholds(limits_of(report)):
-        if th.key not in metrics:
-            continue
+    weight = (report.get("knife") or {}).get("mass_kg", 0.0) * 9.81
+    judged = [th for th in thresholds(limits_of(report)) if th.key in metrics]
+    if metrics.get("grasp_type") is not None:  # phase 2 ran: what of it ran (a null is a phase not run)
+        judged += [th for th in grasp_thresholds(grasp_limits_of(report), weight) if metrics.get(th.key) is not None]
+    for th in judged:
         value = metrics[th.key]
-        shown = _text(value) if th.op == "is" or value is None else f"{_number(value * th.scale)} {th.unit}".rstrip()
+        text = th.op in ("is", "==") or value is None
+        shown = _text(value) if text else f"{_number(value * th.scale)} {th.unit}".rstrip()
         rows.append({"label": th.label, "key": th.key, "value": shown, "limit": th.limit_text(),
                      "verdict": "pass" if th.passes(value) else "fail"})
         checked.add(th.key)
+    checked.add("disturbance_limits")
     for key, value in metrics.items():
-        if key not in checked:
+        if key not in checked and not key.startswith("disturbance_limits."):
             rows.append({"label": "", "key": key, "value": _text(value), "limit": "", "verdict": ""})
     return rows
 

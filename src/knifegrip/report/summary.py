@@ -10,6 +10,9 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
+from knifegrip.report.grasp_report import disturbance_minima
+from knifegrip.report.thresholds import grasp_limits_of, grasp_thresholds
+
 
 class Headline(NamedTuple):
     """One metric of the summary: report key, label, display scale and unit, and its limit."""
@@ -78,6 +81,8 @@ def summary(report: dict, out: Path | None) -> Group:
             bound = "window {:.2f}–{:.2f} N".format(*report["metrics"]["squeeze_window_N"])
         metrics.add_row(h.label, shown, bound, "" if limit is None else _mark(value <= limit))
 
+    _grasp_rows(metrics, report)
+
     verdict = Text("success" if report["success"] else "FAILED", style="bold green" if report["success"] else "bold red")
     verdict.append(f": {report['reason']}", style="")
     t = report["timing"]
@@ -86,6 +91,30 @@ def summary(report: dict, out: Path | None) -> Group:
     if out is not None:
         lines.append(Text(f"wrote {out}/: " + ", ".join(report.get("outputs", []))))
     return Group(*lines)
+
+
+def _grasp_rows(table: Table, report: dict) -> None:
+    """Issue 4's criteria for phase 2, when it ran; the 12 disturbance limits as their least
+    force and least torque against the targets."""
+    m = report["metrics"]
+    if m.get("grasp_type") is None:
+        return
+    weight = report["knife"]["mass_kg"] * 9.81
+    for th in grasp_thresholds(grasp_limits_of(report), weight):
+        value = m.get(th.key)
+        if value is None or th.key.startswith("disturbance_limits."):
+            continue
+        shown = str(value) if th.op == "==" else f"{value * th.scale:.2f} {th.unit}"
+        table.add_row(th.label, shown, th.limit_text(), _mark(th.passes(value)))
+    found = m.get("disturbance_limits")
+    if found:
+        limits = grasp_limits_of(report)
+        force, torque = disturbance_minima(found)
+        force_goal, torque_goal = limits.disturbance_force_weights * weight, limits.disturbance_torque_arm_m * weight
+        table.add_row("least disturbance force limit (12 directions)", f"{force:.2f} N", f"≥ {force_goal:.3g} N",
+                      _mark(force >= force_goal))
+        table.add_row("least disturbance torque limit", f"{torque:.3f} N m", f"≥ {torque_goal:.3g} N m",
+                      _mark(torque >= torque_goal))
 
 
 __all__ = ["HEADLINES", "POSITIVE", "Headline", "summary"]

@@ -1,0 +1,80 @@
+"""Issue 4's criteria for phase 2: each one fails the episode with its own reason."""
+
+from __future__ import annotations
+
+import pytest
+
+from knifegrip.episode import run_scenario
+from knifegrip.report.grasp_report import GraspLimits, judge_grasp
+from knifegrip.report.thresholds import DISTURBANCE_KEYS, grasp_thresholds
+from knifegrip.scenario import Scenario, override
+
+WEIGHT = 2.0
+GOOD = {
+    "grasp_type": "power", "grasp_shape": "palm and 5 digits", "phase2_knife_motion_m": 0.004,
+    "phase2_knife_motion_deg": 4.9, "lift_height_m": 0.13, "hold_drift_m": 0.001, "hold_drift_deg": 0.5,
+    "disturbance_limits": {k: (WEIGHT if k.endswith("_N") else 0.05 * WEIGHT) for k in DISTURBANCE_KEYS},
+}
+
+
+def test_the_defaults_are_the_issues_thresholds():
+    assert GraspLimits() == GraspLimits(0.005, 5.0, 0.10, 0.005, 3.0, True, 1.0, 0.05)
+
+
+def test_a_grasp_at_every_bound_passes():
+    assert judge_grasp(GOOD, WEIGHT) == (True, "", None)
+
+
+@pytest.mark.parametrize(("change", "words", "phase"), [
+    ({"phase2_knife_motion_m": 0.0051}, "relative to the board", "tighten"),
+    ({"phase2_knife_motion_deg": 5.01}, "relative to the board", "tighten"),
+    ({"grasp_type": "fallback pinch-wrap"}, "not a power grasp (palm and 5 digits)", "tighten"),
+    ({"lift_height_m": 0.099}, "99 mm above the board", "lift"),
+    ({"hold_drift_m": 0.005}, "in the hold", "hold_present"),
+    ({"hold_drift_deg": 3.0}, "in the hold", "hold_present"),
+    ({"disturbance_limits": {**GOOD["disturbance_limits"], "-rz_Nm": 0.099}}, "in -rz_Nm", "disturbance"),
+    ({"disturbance_limits": {**GOOD["disturbance_limits"], "+y_N": 1.99}}, "in +y_N", "disturbance"),
+])
+def test_each_criterion_fails_with_its_reason_and_phase(change, words, phase):
+    ok, reason, at = judge_grasp({**GOOD, **change}, WEIGHT)
+    assert not ok and words in reason and at == phase
+
+
+def test_only_what_ran_is_judged_and_the_power_requirement_can_be_lifted():
+    ran = {k: GOOD[k] for k in ("grasp_type", "phase2_knife_motion_m", "phase2_knife_motion_deg")}
+    assert judge_grasp({**ran, "lift_height_m": None, "hold_drift_m": None, "disturbance_limits": None}, WEIGHT)[0]
+    assert judge_grasp({**GOOD, "grasp_type": "fallback pinch-wrap"}, WEIGHT, GraspLimits(power_grasp=False))[0]
+
+
+def test_the_thresholds_scale_with_the_knifes_weight():
+    rows = {th.key: th for th in grasp_thresholds(GraspLimits(), 3.0)}
+    assert rows["disturbance_limits.+x_N"].bound == 3.0
+    assert rows["disturbance_limits.-ry_Nm"].bound == pytest.approx(0.15)
+    assert rows["grasp_type"].passes("power") and not rows["grasp_type"].passes("fallback pinch-wrap")
+    assert rows["lift_height_m"].passes(0.10) and not rows["hold_drift_deg"].passes(3.0)
+    assert "grasp_type" not in {th.key for th in grasp_thresholds(GraspLimits(power_grasp=False), 3.0)}
+
+
+def test_an_episode_whose_grasp_is_not_a_power_grasp_fails_with_that_reason():
+    # the chef on the earlier "fingers" pinch: the pivot ends with the handle under the proximal
+    # phalanges, 21-35 mm from the palm, and phase 2 forms the fallback pinch-wrap (moving the
+    # knife 5.1 mm on the board, so the stillness bound is relaxed to see the grasp judged)
+    scenario = override(Scenario(phases="grasp"), {"pivot.pinch_family": "fingers", "limits.phase2_motion_m": 0.01})
+    assert "5.1 mm" in run_scenario(override(scenario, {"limits.phase2_motion_m": 0.005}))["reason"]
+    report = run_scenario(scenario)
+    assert report["metrics"]["grasp_type"] == "fallback pinch-wrap"
+    assert not report["success"] and report["failure_phase"] == "tighten"
+    assert report["reason"].startswith("phase 2: the grasp is a fallback pinch-wrap, not a power grasp")
+    relaxed = run_scenario(override(scenario, {"limits.power_grasp": False}))
+    assert relaxed["success"], relaxed["reason"]
+
+
+def test_the_report_page_judges_what_phase_2_ran():
+    from knifegrip.report.html import _metric_rows  # noqa: PLC0415
+
+    report = {"knife": {"mass_kg": WEIGHT / 9.81}, "metrics": {**GOOD, "hold_drift_m": None, "hold_drift_deg": None,
+                                                              "disturbance_limits": {**GOOD["disturbance_limits"], "+z_N": 1.0}}}
+    verdicts = {row["key"]: row["verdict"] for row in _metric_rows(report)}
+    assert verdicts["grasp_type"] == "pass" and verdicts["lift_height_m"] == "pass"
+    assert verdicts["disturbance_limits.+z_N"] == "fail" and verdicts["disturbance_limits.-z_N"] == "pass"
+    assert "hold_drift_m" not in verdicts or verdicts["hold_drift_m"] == ""  # the hold did not run: not judged
