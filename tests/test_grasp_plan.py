@@ -58,3 +58,53 @@ def test_approach_postures_are_found_where_one_jump_from_the_pinch_fails():
     for posture in (run.plan.pregrasp, run.plan.above):
         assert posture.converged
         assert np.all(posture.position_error_m < POSITION_TOLERANCE)
+
+
+def test_a_pinch_pair_at_equal_angles_is_the_centrally_symmetric_pinch():
+    from knifegrip.geometry import pinch_pair_at
+
+    spec = resolve_knife("chef")
+    pinch, pair = pinch_at(spec, section_angle=-0.25), pinch_pair_at(spec, spine_angle=-0.25, edge_angle=-0.25)
+    for name in ("p1", "p2", "n1", "n2"):
+        np.testing.assert_array_equal(getattr(pair, name), getattr(pinch, name))
+    assert pair.edge_angle == pytest.approx(-0.25)
+
+
+def test_a_pinch_pair_puts_each_contact_on_the_ellipse_with_its_own_normal():
+    from knifegrip.geometry import pinch_pair_at
+
+    spec = resolve_knife("chef")
+    a, b = spec.handle.height / 2, spec.handle.thickness / 2
+    pair = pinch_pair_at(spec, spine_angle=-0.31, edge_angle=-0.14)
+    for p, n in ((pair.p1, pair.n1), (pair.p2, pair.n2)):
+        assert (p[1] / a) ** 2 + (p[2] / b) ** 2 == pytest.approx(1.0, abs=1e-12)
+        tangent = np.array([0.0, -p[2] * a / b, p[1] * b / a])  # d/dt of (a cos t, b sin t)
+        assert abs(n @ tangent) < 1e-15
+        assert n @ (-p) > 0.0  # inward
+    np.testing.assert_allclose(pair.p2[1:], -np.array([a * np.cos(-0.14), b * np.sin(-0.14)]), atol=1e-15)
+    assert not np.allclose(pair.n1, -pair.n2)
+
+
+def test_a_box_handle_has_no_pinch_pair():
+    from knifegrip.errors import ParameterError
+    from knifegrip.geometry import pinch_pair_at
+
+    box = next(resolve_knife(n) for n in BUILTIN_KNIVES if resolve_knife(n).handle.shape == "box")
+    with pytest.raises(ParameterError):
+        pinch_pair_at(box, spine_angle=0.0, edge_angle=0.1)
+
+
+def test_a_cradle_pinch_moves_both_contacts_down_the_section_from_the_level_pinch():
+    from knifegrip.sim.grasp_plan import cradle_pinch, level_pinch
+
+    scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
+    data = scene.make_data()
+    rot = data.xmat[scene.knife_body_id].reshape(3, 3).copy()
+    height = float(data.xpos[scene.knife_body_id][2] - scene.config.board.top_z)
+    spec = scene.config.knife
+    level = level_pinch(spec, rot, height, 0.026, True)
+    cradle = cradle_pinch(spec, rot, height, 0.026, True, (np.radians(4.0), np.radians(6.0)))
+    assert cradle.section_angle == pytest.approx(level.section_angle - np.radians(4.0))
+    assert cradle.edge_angle == pytest.approx(level.section_angle + np.radians(6.0))
+    # lower in the world, both of them, by the section's geometry
+    assert (rot @ cradle.p1)[2] < (rot @ level.p1)[2] and (rot @ cradle.p2)[2] < (rot @ level.p2)[2]

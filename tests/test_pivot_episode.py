@@ -190,3 +190,30 @@ def test_a_knife_no_pinch_fits_is_refused_before_anything_moves():
     assert run.reason.startswith(INFEASIBLE_PREFIX + ": no pinch passes the kinematic checks")
     assert [p.name for p in run.phases] == ["settle"]
     assert run.knife_motion_before_pivot_m == 0.0
+
+
+def test_the_chef_at_low_friction_pivots_in_a_cradle_pinch():
+    # mu = 0.5: the level pinch's window is empty (creep bound 9.32 N above the board bound 7.2 N;
+    # forced at 6.5 N the index crept 2.8 mm up the handle and slid off at psi = 14 deg). Both
+    # contacts lower on the section open the window, and the pivot meets every invariant in it.
+    from knifegrip.sim.contact import ContactSettings
+    from knifegrip.sim.pivot_episode import MIN_WINDOW_RATIO
+
+    scene = compile_scene(SceneConfig(knife=resolve_knife("chef"), contact=ContactSettings(mu=0.5)))
+    run = run_pivot(scene, PivotSettings())
+    assert run.success, run.reason
+    assert run.plan.pinch.edge_angle is not None
+    lo, hi = run.squeeze_window
+    assert hi >= MIN_WINDOW_RATIO * lo and lo < run.squeeze < hi
+    m = pivot_metrics(run)
+    assert m["handle_palm_contact"] and m["pinch_contact_lost_s"] == 0.0
+    assert m["tip_slip_max_m"] < 0.005
+
+
+def test_the_cradle_fallback_leaves_the_low_friction_chef_refused_when_off():
+    from knifegrip.sim.contact import ContactSettings
+
+    scene = compile_scene(SceneConfig(knife=resolve_knife("chef"), contact=ContactSettings(mu=0.5)))
+    run = run_pivot(scene, PivotSettings(cradle_fallback=False))
+    assert not run.success and run.reason.startswith("refused before lifting: The creep bound")
+    assert run.plan.pinch.edge_angle is None

@@ -11,7 +11,7 @@ from knifegrip.geometry.curves import ClosedCurve, CurvePiece, EllipseArc, Quadr
 from knifegrip.geometry.knife_spec import BladeSpec, HandleSpec, KnifeSpec, load_knife_file
 from knifegrip.geometry.library import BUILTIN_KNIVES, resolve_knife
 from knifegrip.geometry.mass import MassProperties, mass_properties, part_mass_properties
-from knifegrip.geometry.pinch import Pinch, choose_pinch_pair, pinch_at
+from knifegrip.geometry.pinch import Pinch, choose_pinch_pair, pinch_at, pinch_pair_at
 from knifegrip.geometry.profile import KnifeProfile, handle_end, knife_profile, pivot_point_candidates, point_p0
 from knifegrip.geometry.resting import RestingPose, rest_height, resting_pose
 from knifegrip.geometry.solids import KnifeSolid, knife_solids
@@ -38,6 +38,7 @@ __all__ = [
     "Pinch",
     "choose_pinch_pair",
     "pinch_at",
+    "pinch_pair_at",
     "handle_end",
     "knife_contour",
     "knife_outline",

@@ -23,7 +23,7 @@ from knifegrip.geometry.contour import knife_outline
 from knifegrip.geometry.knife_spec import PINCH_EDGE_CLEARANCE, KnifeSpec
 from knifegrip.geometry.profile import knife_profile
 
-__all__ = ["choose_pinch_pair", "pinch_at", "Pinch", "DEFAULT_BEHIND_HEEL_FRACTION"]
+__all__ = ["choose_pinch_pair", "pinch_at", "pinch_pair_at", "Pinch", "DEFAULT_BEHIND_HEEL_FRACTION"]
 
 DEFAULT_BEHIND_HEEL_FRACTION = 0.35  # of L_h; pivot_findings.md: ℓ 45-50 mm from the butt on 120 mm
 _ACROSS = 1e-12  # |n · ŷ| ≥ 1 − this: the pair runs across the handle's height
@@ -88,6 +88,9 @@ class Pinch:
     n2: np.ndarray
     section_angle: float
     """t [rad]: 0 across the handle's height, positive turning p1 toward +z."""
+    edge_angle: float | None = None
+    """Section angle of the edge-side contact when it is not the spine-side one's opposite
+    (`pinch_pair_at`) [rad]; None: the centrally symmetric pair of `pinch_at`."""
 
     @property
     def width(self) -> float:
@@ -126,3 +129,24 @@ def pinch_at(spec: KnifeSpec, *, behind_heel: float | None = None, section_angle
         outward = np.array([0.0, np.cos(t) / a, np.sin(t) / b])
         n1 = -outward / np.linalg.norm(outward)
     return Pinch(p1=p1, p2=p2, n1=n1, n2=-n1, section_angle=t)
+
+
+def pinch_pair_at(spec: KnifeSpec, *, behind_heel: float | None = None, spine_angle: float,
+                  edge_angle: float) -> Pinch:
+    """A pinch whose two contacts sit at independent section angles of an elliptic handle.
+
+    The spine-side contact is `pinch_at`'s p1 at `spine_angle`, the edge-side one its p2 at
+    `edge_angle`; equal angles give `pinch_at`'s centrally symmetric pair. With unequal angles
+    n1 != -n2: the squeeze's two normal forces no longer cancel, which lets both contacts sit
+    on the handle's lower half, where the squeeze cradles the handle (sim.grasp_plan, rule 2).
+
+    Raises:
+        ParameterError: a box handle (its flat faces keep every pair antipodal), or an angle
+            outside ±60° (see `pinch_at`).
+    """
+    if spec.handle.shape == "box":
+        raise ParameterError("pinch_pair_at needs an elliptic handle (a box handle's pairs are antipodal).")
+    spine = pinch_at(spec, behind_heel=behind_heel, section_angle=spine_angle)
+    edge = pinch_at(spec, behind_heel=behind_heel, section_angle=edge_angle)
+    return Pinch(p1=spine.p1, p2=edge.p2, n1=spine.n1, n2=edge.n2, section_angle=spine.section_angle,
+                 edge_angle=edge.section_angle)

@@ -16,6 +16,11 @@ The pinch decides both phases. The rule, in order:
    edge side; an antipodal pair across the height would put the lower fingertip into the
    board. The contacts are the two opposite points of the handle's section (central symmetry
    keeps n1 = −n2) at the section angle that maximises the smaller fingertip-board clearance.
+   That leaves the low fingertip's contact above the section's widest line: the squeeze leans
+   ℓ off the normals, and its couple and the knife's weight load that fingertip tangentially.
+   Where that pinch has no squeeze window (phase 1 asks for it, `cradle_pinch`), both
+   contacts are moved down the section ("cradle"), each by its own angle, the board clearance
+   relaxed to `CRADLE_BOARD_CLEARANCE`.
 3. **Where ℓ crosses the handle.** Candidates behind the heel are tried in order; the first
    whose posture converges, clears the knife and board, pivots freely to a stop on the hand
    at a ψ in `PSI_RANGE`, and lets every finger 3-5 reach the handle there, is taken.
@@ -29,7 +34,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from knifegrip.errors import KnifegripError
-from knifegrip.geometry import KnifeSpec, Pinch, handle_end, pinch_at
+from knifegrip.geometry import KnifeSpec, Pinch, handle_end, pinch_at, pinch_pair_at
 from knifegrip.sim.pivot_geometry import PSI_TOLERANCE, PivotGeometry, PivotGeometryChecker
 from knifegrip.sim.placement import NOMINAL_FINGERS, PLACEMENT_JOINTS, Placement, PlacementSolver
 from knifegrip.sim.scene import Scene
@@ -53,6 +58,9 @@ PSI_RANGE = (np.radians(25.0), np.radians(75.0))
 MIN_KNIFE_CLEARANCE = 0.005
 """Non-pinching hand links to the knife at the pinch [m] (findings: 1.9 mm touched under torsion)."""
 MIN_BOARD_CLEARANCE = 0.002
+CRADLE_BOARD_CLEARANCE = 0.0005
+"""Hand to board at the pinch [m] for a cradle pinch (`cradle_pinch`): the fallback trades the
+clearance for a squeeze window (chef, μ = 0.5: 0.64 mm at the chosen pair; phase 1 and 2 passed)."""
 MAX_PSI_SPREAD = np.radians(4.5)
 """Largest pivot angle over which the handle may close the last PSI_TOLERANCE (2 mm) before its
 first touch, i.e. the approach must close at least 0.44 mm per degree: with the knife's pose
@@ -98,7 +106,7 @@ class GraspPlan:
     """The pinch family it was planned in (`PINCH_FAMILIES`), "custom" for explicit keywords."""
 
     def summary(self) -> dict:
-        return {
+        out = {
             "behind_heel_m": self.behind_heel,
             "section_angle_deg": float(np.degrees(self.pinch.section_angle)),
             "lean_deg": float(np.degrees(self.pinch.lean)),
@@ -112,6 +120,9 @@ class GraspPlan:
             "reach_margin_m": self.geometry.reach_margin,
             "family": self.family,
         }
+        if self.pinch.edge_angle is not None:  # a cradle pinch (only then: the default report is pinned)
+            out["edge_section_angle_deg"] = float(np.degrees(self.pinch.edge_angle))
+        return out
 
 
 def palm_rotation_for(knife_rot: np.ndarray, line_in_palm: np.ndarray = LINE_IN_PALM,
@@ -160,9 +171,28 @@ def level_pinch(spec: KnifeSpec, knife_rot: np.ndarray, knife_origin_height: flo
     return _oriented(pinch_at(spec, behind_heel=behind_heel, section_angle=float(best.x)), thumb_on_spine)
 
 
+def cradle_pinch(spec: KnifeSpec, knife_rot: np.ndarray, knife_origin_height: float, behind_heel: float,
+                 thumb_on_spine: bool, lower: tuple[float, float]) -> Pinch:
+    """`level_pinch` with its spine-side and edge-side contacts moved `lower` = (d_spine, d_edge)
+    [rad] of section angle down the handle's section (toward the board), each on its own.
+
+    Below the section's widest line a squeezed contact pushes the handle up (it cradles it);
+    above it, the squeeze pushes the handle down through the fingers and its creep tilts the
+    normal further (chef, μ = 0.5: the index crept 2.8 mm up the handle and slid off at ψ = 14°).
+    """
+    level = level_pinch(spec, knife_rot, knife_origin_height, behind_heel, thumb_on_spine)
+    t = level.section_angle
+    down = 1.0 if knife_rot[2, 2] >= 0.0 else -1.0  # knife z up: down the section is -z
+    pair = pinch_pair_at(spec, behind_heel=behind_heel, spine_angle=t - down * lower[0],
+                         edge_angle=t + down * lower[1])
+    return _oriented(pair, thumb_on_spine)
+
+
 def _oriented(p: Pinch, thumb_on_spine: bool) -> Pinch:
     if thumb_on_spine:
         return p
+    if p.edge_angle is not None:  # the thumb on the edge side: section_angle names p1's
+        return Pinch(p1=p.p2, p2=p.p1, n1=p.n2, n2=p.n1, section_angle=p.edge_angle, edge_angle=p.section_angle)
     return Pinch(p1=p.p2, p2=p.p1, n1=p.n2, n2=p.n1, section_angle=p.section_angle)
 
 
@@ -170,7 +200,8 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
                arm_start: np.ndarray, *, behind_heel_fraction: float | None = None,
                line_in_palm: np.ndarray = LINE_IN_PALM, point_in_palm: np.ndarray = POINT_IN_PALM,
                posture: np.ndarray = NOMINAL_FINGERS, candidates: tuple[float, ...] = BEHIND_HEEL_CANDIDATES,
-               max_palm_gap: float | None = None, align_line: bool = False) -> GraspPlan:
+               max_palm_gap: float | None = None, align_line: bool = False,
+               cradle: tuple[float, float] | None = None) -> GraspPlan:
     """Search the pinch for a knife lying at (knife_pos, knife_rot); see the module docstring.
 
     The keywords choose the pinch family (defaults: the current one): ℓ's and the knife's
@@ -178,7 +209,9 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
     the ℓ positions tried (fractions of the handle behind the heel) and, if given, the largest
     handle-palm gap at ψ [m] a candidate may leave (`PivotGeometry.palm_gap`; None: not checked).
     `align_line` requests the palm orientation from each candidate's own ℓ (`palm_rotation_for`'s
-    `line_in_knife`) rather than from the knife's y axis.
+    `line_in_knife`) rather than from the knife's y axis. `cradle` = (d_spine, d_edge) [rad] plans
+    `cradle_pinch`es instead of `level_pinch`es, the board clearance relaxed to
+    `CRADLE_BOARD_CLEARANCE`.
 
     Raises:
         GraspPlanError: no candidate passes, with the best candidate's failure.
@@ -192,7 +225,10 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
     failures: list[str] = []
     for fraction in fractions:
         behind = fraction * spec.handle.length
-        pinch = level_pinch(spec, knife_rot, height, behind, on_spine)
+        if cradle is None:
+            pinch = level_pinch(spec, knife_rot, height, behind, on_spine)
+        else:
+            pinch = cradle_pinch(spec, knife_rot, height, behind, on_spine, cradle)
         if align_line:
             palm_rot, _ = palm_rotation_for(knife_rot, line_in_palm, point_in_palm, pinch.p2 - pinch.p1)
         targets = tuple((knife_pos + knife_rot @ p, knife_rot @ n) for p, n in ((pinch.p1, pinch.n1), (pinch.p2, pinch.n2)))
@@ -204,7 +240,8 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
             continue
         qpos = placement_qpos(scene, home_qpos, grasp)
         geometry = checker.check(qpos, knife_pos, knife_rot, targets[0][0], targets[1][0], handle_end(spec))
-        problem = _problem(geometry, max_palm_gap)
+        problem = _problem(geometry, max_palm_gap,
+                           MIN_BOARD_CLEARANCE if cradle is None else CRADLE_BOARD_CLEARANCE)
         if problem:
             failures.append(f"{where}: {problem}")
             continue
@@ -221,21 +258,24 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
 
 def plan_grasp_in_families(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_qpos: np.ndarray,
                            arm_start: np.ndarray, families: tuple[str, ...] = ("palm", "fingers"), *,
-                           behind_heel_fraction: float | None = None, options: dict | None = None) -> GraspPlan:
+                           behind_heel_fraction: float | None = None, options: dict | None = None,
+                           cradle: tuple[float, float] | None = None) -> GraspPlan:
     """`plan_grasp` in each family of `families` in turn (`PINCH_FAMILIES`); the first that
     plans is taken. "palm" first: its pivot ends where phase 2 wraps a power grasp; "fingers"
     fits handles that "palm" cannot (random knives: 11 of 24 had no "palm" pinch). Explicit
     `plan_grasp` keywords (`options`) are one family of their own, "custom", tried alone.
+    `cradle` is passed to every family's `plan_grasp`.
 
     Raises:
         GraspPlanError: no family plans, with each family's failures.
     """
     tries = {"custom": options} if options is not None else {name: PINCH_FAMILIES[name] for name in families}
+    extra = {} if cradle is None else {"cradle": cradle}
     failures = []
     for name, keywords in tries.items():
         try:
             plan = plan_grasp(scene, knife_pos, knife_rot, home_qpos, arm_start,
-                              behind_heel_fraction=behind_heel_fraction, **keywords)
+                              behind_heel_fraction=behind_heel_fraction, **{**keywords, **extra})
         except GraspPlanError as exc:
             failures.append(f"{name} family: {str(exc).removeprefix('no pinch passes the kinematic checks: ').rstrip('.')}")
             continue
@@ -267,10 +307,10 @@ def _solve_offset(solver: PlacementSolver, targets, moved, palm_rot: np.ndarray,
     return x
 
 
-def _problem(g: PivotGeometry, max_palm_gap: float | None = None) -> str:
+def _problem(g: PivotGeometry, max_palm_gap: float | None = None, min_board: float = MIN_BOARD_CLEARANCE) -> str:
     if g.start_clearance["hand-knife"] < MIN_KNIFE_CLEARANCE:
         return f"a hand link comes within {1000 * g.start_clearance['hand-knife']:.1f} mm of the knife"
-    if g.start_clearance["hand-board"] < MIN_BOARD_CLEARANCE:
+    if g.start_clearance["hand-board"] < min_board:
         return f"the hand comes within {1000 * g.start_clearance['hand-board']:.1f} mm of the board"
     if not np.isfinite(g.psi):
         return "the handle never meets the hand while pivoting"
@@ -297,4 +337,5 @@ def placement_qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) ->
     return qpos
 
 
-__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "plan_grasp", "plan_grasp_in_families", "palm_rotation_for", "level_pinch", "placement_qpos"]
+__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "plan_grasp", "plan_grasp_in_families", "palm_rotation_for",
+           "level_pinch", "cradle_pinch", "placement_qpos"]

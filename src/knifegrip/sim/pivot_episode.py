@@ -38,13 +38,13 @@ from knifegrip.geometry import handle_end, mass_properties, pivot_point_candidat
 from knifegrip.geometry import KnifeSpec, Pinch
 from knifegrip.geometry.vec3 import cross3
 from knifegrip.mechanics.contact_forces import ContactForceParams, solve_contact_forces
-from knifegrip.mechanics.squeeze_window import choose_squeeze, squeeze_window, with_upper_bound
+from knifegrip.mechanics.squeeze_window import SqueezeWindow, choose_squeeze, squeeze_window, with_upper_bound
 from knifegrip.planning.pivot_point import choose_pivot_point
 from knifegrip.planning.pivot_path import PivotPath, plan_pivot
 from knifegrip.planning.timing import quintic_profile
 from knifegrip.sim.episode_log import EpisodeLog
 from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, plan_grasp_in_families
-from knifegrip.sim.pinch_strength import pinch_strength
+from knifegrip.sim.pinch_strength import PinchStrength, pinch_strength
 from knifegrip.sim.placement import Placement, cap_point
 from knifegrip.sim.scene import Scene
 from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
@@ -57,6 +57,12 @@ MIN_WINDOW_RATIO = 1.25
 """Least F_max / F_min of a squeeze window the episode attempts: the thumb's normal force tracks
 its target with 5-11 % rms error (chef, bread, utility), so the chosen squeeze (the geometric
 mean) must have ~12 % to spare on both sides (chef, mu = 0.5: 7.31-8.38 N, dropped)."""
+CRADLE_LOWERING_DEG: tuple[tuple[float, float], ...] = tuple(
+    (spine, edge) for spine in (0.0, 4.0, 8.0) for edge in (4.0, 6.0, 8.0, 10.0))
+"""(d_spine, d_edge) [deg]: how far down the handle's section the cradle fallback moves the
+spine-side and edge-side contacts from the level pinch (`grasp_plan.cradle_pinch`). Chef,
+μ = 0.5: the level pinch's window is empty (creep 9.32 N > board 7.2 N); (4°, 6°) gives
+5.00-7.18 N, and phase 1 and phase 2 pass at its geometric mean, 5.99 N."""
 STOP_SETTLE = 0.1
 """Time the frozen pivot target is held before the hold phase starts [s]."""
 SEARCH_EXTRA_DEG = 2.5
@@ -132,6 +138,10 @@ class PivotSettings:
     drops the knife at a gain a heavy one needs (cleaver, 8.4 N: 8/s)."""
     steer_ki_min: float = 1.5
     """Least integral gain of the steering [1/s]."""
+    cradle_fallback: bool = True
+    """Where the level pinch's squeeze window is empty or narrower than `MIN_WINDOW_RATIO`, plan
+    cradle pinches (`CRADLE_LOWERING_DEG`) and take the widest window among them, "palm"
+    family first; the level pinch (and its refusal) stays when none is wide enough."""
     seat_deg: float = 0.15
     """How much further the pivot turns after the hand first feels the handle, before it freezes
     [deg]. Frozen at the first touch (0.05 N), the handle can rest on the link with no preload
@@ -247,6 +257,84 @@ def _log_angles(log: EpisodeLog, pivoted: np.ndarray, past_k1: np.ndarray, palm_
         log.palm_rot_err[k] = np.linalg.norm(v)
 
 
+@dataclass(frozen=True)
+class _PinchPlan:
+    """A planned pinch with its pivot and squeeze window, before anything moves."""
+
+    plan: GraspPlan
+    psi: float
+    """The pivot's planned turn K1 -> K2, past the first touch by `psi_overshoot_deg` [rad]."""
+    point_k: np.ndarray
+    path: PivotPath
+    phi: float
+    window: SqueezeWindow
+    strength: PinchStrength
+    thumb: FingertipPoint
+    index: FingertipPoint
+
+
+def _attemptable(window: SqueezeWindow) -> bool:
+    """Whether the episode attempts a pivot in `window` (open and at least MIN_WINDOW_RATIO wide)."""
+    return window.feasible and window.f_max >= MIN_WINDOW_RATIO * window.f_min
+
+
+def _plan_pinch(scene: Scene, wiring: Wiring, params: ContactForceParams, settings: PivotSettings,
+                k_pos: np.ndarray, k_rot: np.ndarray, home_qpos: np.ndarray, arm_q: np.ndarray,
+                cradle: tuple[float, float] | None = None) -> _PinchPlan:
+    """The pinch, its pivot path and squeeze window for a knife seen at (k_pos, k_rot).
+
+    Raises:
+        GraspPlanError: no pinch passes the planner's kinematic checks.
+    """
+    spec, timing = scene.config.knife, settings.timing
+    mp = mass_properties(spec)
+    plan = plan_grasp_in_families(
+        scene, k_pos, k_rot, home_qpos, arm_q, settings.pinch_families,
+        behind_heel_fraction=settings.behind_heel_fraction,
+        options=None if settings.plan_options is None else dict(settings.plan_options), cradle=cradle)
+    # Drive the pivot a little past the first touch so the handle seats on the hand.
+    psi = plan.geometry.psi + np.radians(settings.psi_overshoot_deg)
+    n1_k, n2_k = plan.pinch.n1, plan.pinch.n2
+    # The point it pivots about: a square tip's front edge tilts onto one corner.
+    point_k, path, pivot_phi = choose_pivot_point(
+        pivot_point_candidates(spec), k_rot, k_pos, mp.com, plan.pinch.p1, plan.pinch.p2,
+        phi=np.radians(settings.phi_deg), psi=psi, t01=timing.t01, t12=timing.t12,
+        corner_phi=np.radians(settings.corner_phi_deg))
+    sw = squeeze_window(params, path, inertia=mp.inertia, edge_margin=_edge_margin(spec, plan.pinch),
+                        normals=(n1_k, n2_k))
+    # ... and the hand: a squeeze its motors cannot press is no squeeze at all.
+    thumb, index = _fingertip_points(scene, wiring, plan.grasp)
+    strength = pinch_strength(scene.model, placement_qpos(scene, home_qpos, plan.grasp),
+                              (("thumb", thumb, k_rot @ n1_k), ("index", index, k_rot @ n2_k)),
+                              wiring.sensors.layout.hand_dof, wiring.actuators)
+    sw = with_upper_bound(sw, strength.force, "strength", strength.reason())
+    return _PinchPlan(plan, psi, point_k, path, pivot_phi, sw, strength, thumb, index)
+
+
+def _cradle_fallback(scene: Scene, wiring: Wiring, params: ContactForceParams, settings: PivotSettings,
+                     k_pos: np.ndarray, k_rot: np.ndarray, home_qpos: np.ndarray,
+                     arm_q: np.ndarray) -> _PinchPlan | None:
+    """The cradle pinch with the widest attemptable squeeze window, "palm" family first; None
+    when no cradle pinch plans one (or the handle is a box: its pairs are already antipodal).
+
+    The width is F_max / F_min: the squeeze, their geometric mean, then has the same ratio to
+    spare on both sides."""
+    if scene.config.knife.handle.shape == "box":
+        return None
+    found: list[_PinchPlan] = []
+    for spine, edge in CRADLE_LOWERING_DEG:
+        try:
+            candidate = _plan_pinch(scene, wiring, params, settings, k_pos, k_rot, home_qpos, arm_q,
+                                    cradle=(np.radians(spine), np.radians(edge)))
+        except GraspPlanError:
+            continue
+        if _attemptable(candidate.window):
+            found.append(candidate)
+    if not found:
+        return None
+    return max(found, key=lambda c: (c.plan.family == "palm", c.window.f_max / c.window.f_min))
+
+
 def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
               observer: TickObserver | None = None) -> PivotRun:
     """Run phase 1 on `scene` and return the log and the outcome (never raises for a failed grasp).
@@ -341,41 +429,30 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 # K0 from vision; plan the pinch, the squeeze and the path before anything moves.
                 k_pos, k_rot = reading.knife_pos.copy(), reading.knife_rot.copy()
                 try:
-                    plan = plan_grasp_in_families(
-                        scene, k_pos, k_rot, data.qpos.copy(), reading.arm_q.copy(), settings.pinch_families,
-                        behind_heel_fraction=settings.behind_heel_fraction,
-                        options=None if settings.plan_options is None else dict(settings.plan_options))
+                    planned = _plan_pinch(scene, wiring, params, settings, k_pos, k_rot, data.qpos.copy(),
+                                          reading.arm_q.copy())
                 except GraspPlanError as exc:
                     # No pinch realises the strategy on this knife and hand: like an empty squeeze
                     # window, a verdict on the strategy, made before anything moves.
                     failure = f"refused before lifting: {exc}"
                     phases[-1].success, phases[-1].reason = False, failure
                     break
-                # Drive the pivot a little past the first touch so the handle seats on the hand.
-                psi = plan.geometry.psi + np.radians(settings.psi_overshoot_deg)
+                if settings.cradle_fallback and not _attemptable(planned.window):
+                    # The level pinch leaves no squeeze window: try pinches lower on the section.
+                    planned = _cradle_fallback(scene, wiring, params, settings, k_pos, k_rot, data.qpos.copy(),
+                                               reading.arm_q.copy()) or planned
+                plan, psi, point_k, path, pivot_phi = planned.plan, planned.psi, planned.point_k, planned.path, planned.phi
+                sw, strength, thumb, index = planned.window, planned.strength, planned.thumb, planned.index
                 n1_k, n2_k = plan.pinch.n1, plan.pinch.n2
-                # The point it pivots about: a square tip's front edge tilts onto one corner.
-                point_k, path, pivot_phi = choose_pivot_point(
-                    pivot_point_candidates(spec), k_rot, k_pos, mp.com, plan.pinch.p1, plan.pinch.p2,
-                    phi=np.radians(settings.phi_deg), psi=psi, t01=timing.t01, t12=timing.t12,
-                    corner_phi=np.radians(settings.corner_phi_deg))
                 probes = np.array([point_k, handle_end(spec)])
                 p0 = path.sample(0.0).p0.copy()
                 R1 = path.sample(path.t1).R.copy()
                 x_w = path.world_frame.rotation[:, 0].copy()
-                sw = squeeze_window(params, path, inertia=mp.inertia, edge_margin=_edge_margin(spec, plan.pinch),
-                                    normals=(n1_k, n2_k))
-                # ... and the hand: a squeeze its motors cannot press is no squeeze at all.
-                thumb, index = _fingertip_points(scene, wiring, plan.grasp)
-                strength = pinch_strength(model, placement_qpos(scene, data.qpos, plan.grasp),
-                                          (("thumb", thumb, k_rot @ n1_k), ("index", index, k_rot @ n2_k)),
-                                          sensors.layout.hand_dof, wiring.actuators)
-                sw = with_upper_bound(sw, strength.force, "strength", strength.reason())
                 window_model = sw
                 window = (sw.f_min, sw.f_max)
                 if settings.squeeze is not None:
                     squeeze = float(settings.squeeze)
-                elif sw.feasible and sw.f_max >= MIN_WINDOW_RATIO * sw.f_min:
+                elif _attemptable(sw):
                     squeeze = choose_squeeze(sw)
                 else:
                     why = sw.reason if not sw.feasible else (
@@ -600,9 +677,10 @@ def _pivot_log_row(k, t, phase, R, omega, forces, ctrl, arm_ids, hand_ids, sat, 
 
 def _edge_margin(spec: KnifeSpec, pinch: Pinch) -> float:
     """How far a contact can creep across the handle's side before it reaches the edge [m]:
-    from the contact to the nearer end of the side's width (the thickness, 2b)."""
+    from the contact to the nearer end of the side's width (the thickness, 2b), for the contact
+    nearer its edge (a cradle pinch's two contacts sit at different heights)."""
     b = spec.handle.thickness / 2
-    return float(b - abs(pinch.p1[2]))
+    return float(b - max(abs(pinch.p1[2]), abs(pinch.p2[2])))  # the contact nearer its edge
 
 
 def _max_probe_motion(log: EpisodeLog, probes: np.ndarray, com: np.ndarray, i0: int, i1: int) -> float:

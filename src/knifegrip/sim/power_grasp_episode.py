@@ -46,6 +46,7 @@ from knifegrip.geometry import handle_end, mass_properties, point_p0
 from knifegrip.geometry.fixed_order import cross, mat3_vec, rotation_angle_deg
 from knifegrip.sim.grasp_log import GraspLog
 from knifegrip.sim.grasp_metrics import links_holding, power_grasp_shape
+from knifegrip.sim.pinch_strength import pinch_strength
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
 from knifegrip.planning.power_grasp import aligned_palm_rotation
 from knifegrip.sim.poses import TurnAbout, still
@@ -126,6 +127,12 @@ class GraspSettings:
     """Thumb normal force for the lift and after [N] (raised after the pivot, whose upper bound
     2 eta F < tau_g no longer applies; grasp_findings.md). Chef: 6-10 N let the knife turn 10 deg
     in the hand within 1 s of the lift, 12 N lifted it with 8.3 deg, 14 N with 6.0 deg."""
+    lift_friction_ref: float | None = 1.0
+    """Knife-finger μ below which the lift squeeze is raised by lift_friction_ref / μ, so that the
+    thumb holds with the friction μ F of `lift_squeeze` at this μ, up to what its motors can press
+    at the posture the tighten starts in (`pinch_strength`, 80 % of a motor's range; `_lift_squeeze`).
+    Chef, μ = 0.5 (cradle pinch): at 14 N the power grasp held every disturbance but +rx (0.074 <
+    0.096 N m). None: `lift_squeeze` at every μ."""
     lift_wrap_torque: float = 0.4
     """Torque the wrapped joints of fingers 3-5 press with from the tighten on [N m] (unless
     opened). Chef (squeeze 10 N in the wrap): 0.1 N m held every disturbance but +rx at the
@@ -600,6 +607,20 @@ def wrap_joints(ep: _Episode) -> dict[str, list[WrapJoint]]:
     return fingers
 
 
+def _lift_squeeze(ep: _Episode, s: GraspSettings) -> float:
+    """The thumb's normal force from the tighten on [N] (see `GraspSettings.lift_friction_ref`).
+
+    The thumb's strength is that of the sensed posture (the controller's robot model, fed by the
+    encoders), pushing along its commanded normal."""
+    if s.lift_friction_ref is None or ep.mu >= s.lift_friction_ref:
+        return s.lift_squeeze
+    wanted = s.lift_squeeze * s.lift_friction_ref / ep.mu
+    normal = ep.palm_target.rotation @ ep._cmd_palm["thumb_normal"]
+    strength = pinch_strength(ep.robot.model, ep.robot.data.qpos.copy(), (("thumb", ep.pinch.thumb, normal),),
+                              ep.robot.layout.hand_dof, ep.wiring.actuators)
+    return max(s.lift_squeeze, min(wanted, strength.force))
+
+
 def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = GraspSettings(),
                     observer: TickObserver | None = None, stop_after: str = "hold") -> GraspRun:
     """Continue a successful phase-1 run (its live state in `pivot.extra["state"]`).
@@ -686,6 +707,7 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
 
     # tighten: more squeeze and wrap torque now that the pivot's bound is behind
     f_start, t_start = ep._cmd_palm["force"], float(ep.data.time)
+    lift_squeeze = _lift_squeeze(ep, s)
     ref0 = {c: float(ep.pinch.hold_ref[c]) for joints in wrap_joints(ep).values() for c in
             [j.column for j in joints] + [j.follower for j in joints if j.follower is not None]}
     touched = {c for c in ref0 if ep.reading.hand_q[c] > 0.05}
@@ -697,10 +719,10 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
 
     def tightened() -> str | None:
         a = min((ep.data.time - t_start) / s.tighten, 1.0)
-        ep._cmd_palm["force"] = f_start + a * (s.lift_squeeze - f_start)
+        ep._cmd_palm["force"] = f_start + a * (lift_squeeze - f_start)
         ep.set_refs({c: ref0[c] + a * extra for c in touched})
         wrap = f"fingers 3-5 opened {s.wrap_open:g} rad" if s.wrap_open > 0.0 else f"wrap {on_board_torque:g} N m"
-        grip = "thumb and index enclosing" if grasp_type == "power" else f"thumb {s.lift_squeeze:g} N"
+        grip = "thumb and index enclosing" if grasp_type == "power" else f"thumb {lift_squeeze:.3g} N"
         return f"{grip}, {wrap}" if a >= 1.0 else None
 
     if not ep.run_phase("tighten", hold_target, tightened, s.tighten + 0.5, on_board):
