@@ -223,3 +223,26 @@ def test_a_release_that_holds_goes_on_to_reorient_and_is_undone_when_that_moves_
     # the route carried on from the caged state, pinch kept: the palm and five digits hold it
     assert run.success and run.grasp_type == "power"
     assert {"rh_C_thdistal", "rh_C_ffdistal", "rh_C_palm0"} <= set(run.metrics["power_grasp_links"])
+
+
+def test_the_lift_squeeze_keeps_the_friction_of_mu_one_up_to_the_thumbs_strength(monkeypatch):
+    from types import SimpleNamespace
+
+    import knifegrip.sim.power_grasp_episode as pge
+    from knifegrip.sim.pinch_strength import PinchStrength
+
+    s = pge.GraspSettings()
+    strength = {"force": 30.0}
+    monkeypatch.setattr(pge, "pinch_strength", lambda *a, **k: PinchStrength(strength["force"], "thumb", "rh_THJ2"))
+    robot = SimpleNamespace(model=None, data=SimpleNamespace(qpos=np.zeros(3)), layout=SimpleNamespace(hand_dof=None))
+    ep = SimpleNamespace(mu=1.0, palm_target=SimpleNamespace(rotation=np.eye(3)), robot=robot, wiring=SimpleNamespace(actuators=None),
+                         pinch=SimpleNamespace(thumb=None), _cmd_palm={"thumb_normal": np.array([0.0, 0.0, 1.0])})
+    assert pge._lift_squeeze(ep, s) == s.lift_squeeze  # at mu >= 1: unchanged, no strength asked
+    ep.mu = 0.5
+    assert pge._lift_squeeze(ep, s) == pytest.approx(2.0 * s.lift_squeeze)  # mu F kept
+    strength["force"] = 15.6
+    assert pge._lift_squeeze(ep, s) == pytest.approx(15.6)  # what the thumb can press
+    strength["force"] = 9.0
+    assert pge._lift_squeeze(ep, s) == s.lift_squeeze  # never below the mu = 1 squeeze
+    from dataclasses import replace
+    assert pge._lift_squeeze(ep, replace(s, lift_friction_ref=None)) == s.lift_squeeze
