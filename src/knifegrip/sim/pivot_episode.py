@@ -62,7 +62,7 @@ CRADLE_LOWERING_DEG: tuple[tuple[float, float], ...] = tuple(
 """(d_spine, d_edge) [deg]: how far down the handle's section the cradle fallback moves the
 spine-side and edge-side contacts from the level pinch (`grasp_plan.cradle_pinch`). Chef,
 μ = 0.5: the level pinch's window is empty (creep 9.32 N > board 7.2 N); (4°, 6°) gives
-5.00-7.18 N, and phase 1 and phase 2 pass at its geometric mean, 5.99 N."""
+5.18-6.75 N, and phase 1 and phase 2 pass at its geometric mean, 5.92 N (docs/decisions.md)."""
 STOP_SETTLE = 0.1
 """Time the frozen pivot target is held before the hold phase starts [s]."""
 SEARCH_EXTRA_DEG = 2.5
