@@ -29,6 +29,7 @@ The pinch decides both phases. The rule, in order:
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import minimize_scalar
@@ -158,6 +159,19 @@ def level_pinch(spec: KnifeSpec, knife_rot: np.ndarray, knife_origin_height: flo
     `knife_origin_height` is the knife origin's height above the board [m]. The returned pinch
     has p1 = the thumb's contact.
     """
+    rot = np.ascontiguousarray(knife_rot, dtype=float)
+    angle = _level_section_angle(spec.model_dump_json(), rot.tobytes(), float(knife_origin_height),
+                                 float(behind_heel), bool(thumb_on_spine))
+    return _oriented(pinch_at(spec, behind_heel=behind_heel, section_angle=angle), thumb_on_spine)
+
+
+@lru_cache(maxsize=256)
+def _level_section_angle(spec_json: str, rot_bytes: bytes, knife_origin_height: float, behind_heel: float,
+                         thumb_on_spine: bool) -> float:
+    """`level_pinch`'s section angle, by its arguments' values: the cradle search asks for the same
+    one for each of its lowering pairs (a tenth of a second each)."""
+    spec = KnifeSpec.model_validate_json(spec_json)
+    knife_rot = np.frombuffer(rot_bytes).reshape(3, 3)
     r_th, r_ff = FINGERTIPS["th"].radius, FINGERTIPS["ff"].radius
 
     def clearance(t: float) -> float:
@@ -168,7 +182,7 @@ def level_pinch(spec: KnifeSpec, knife_rot: np.ndarray, knife_origin_height: flo
 
     best = minimize_scalar(lambda t: -clearance(t), bounds=(-np.radians(45), np.radians(45)), method="bounded",
                            options={"xatol": 1e-6})
-    return _oriented(pinch_at(spec, behind_heel=behind_heel, section_angle=float(best.x)), thumb_on_spine)
+    return float(best.x)
 
 
 def cradle_pinch(spec: KnifeSpec, knife_rot: np.ndarray, knife_origin_height: float, behind_heel: float,
