@@ -168,6 +168,8 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
             if not ok:
                 success, reason, failure_phase = False, f"phase 2: {why}", at
                 phase2["success"], phase2["reason"] = False, why
+            else:
+                reason = f"phases 1 and 2 completed ({grasp.grasp_type} grasp): every invariant and criterion held"
         result.sim_s = float(result.extra["state"]["data"].time)
     phases = [{"name": p.name, "success": p.success, "t_start": p.t_start, "t_end": p.t_end, "reason": p.reason}
               for p in records]
