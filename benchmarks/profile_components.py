@@ -3,7 +3,7 @@
     py-spy record --nonblocking -r 1000 -f raw -o /tmp/spy.txt -- python benchmarks/profile_components.py --run 3
     python benchmarks/profile_components.py /tmp/spy.txt
 
-Every sample inside `run_pivot` (phase 1) or phase 2's `_Episode.run_phase` is attributed to the
+Every sample inside `run_pivot` (phase 1) or phase 2's `GraspEpisode.run_phase` is attributed to the
 first component found on its stack (innermost frames first); planning and set-up (grasp plan,
 squeeze window, path planning, controller construction, wiring, loading the compiled kernels) are
 left out of the percentages. Samples in the runners' own lines are split by line: the `mj_step`
@@ -20,13 +20,13 @@ import sys
 
 PLANNING = ("plan_grasp", "squeeze_window", "plan_pivot", "ArmController.__init__", "PinchController.__init__",
             "wire ", "_fingertip_points", "_max_probe_motion", "mass_properties", "point_p0", "handle_end",
-            "ContactTruth.__init__", "EpisodeLog.__init__", "make_data", "_Episode.__init__", "compile_tree",
+            "ContactTruth.__init__", "EpisodeLog.__init__", "make_data", "GraspEpisode.__init__", "compile_tree",
             "_compile_for_args")
 COMPONENTS = (  # (component, frame prefixes), checked in order
     ("sensing", ("Sensors.read",)),
     ("robot model update", ("RobotModel.update", "JointHold.joint_torques")),
     ("arm target p_a(t) (runner)", ("_arm_target", "_PalmPath.target")),
-    ("phase 2: arm, carried pinch and motors (one kernel call)", ("_Episode.carried_pinch",)),
+    ("phase 2: arm, carried pinch and motors (one kernel call)", ("GraspEpisode.carried_pinch",)),
     ("arm controller", ("ArmController.joint_torques", "_JointTracker.torques")),
     ("finger controller", ("PinchController.joint_torques",)),
     ("contact-force solve", ("solve_contact_forces", "_at_squeeze")),
@@ -35,16 +35,16 @@ COMPONENTS = (  # (component, frame prefixes), checked in order
     ("actuation", ("ActuatorMap.ctrl",)),
     ("logging: angles (scipy Rotation)", ("_pivot_angle", "_log_angles", "Rotation.")),
     ("phase 2: palm targets", ("TurnAbout.__call__",)),
-    ("phase 2: pinch command, checks, wrap closer", ("_Episode.pinch_command", "_Episode.hand_torques",
-                                                    "_Episode.drift_in_palm", "_Episode.knife_point",
-                                                    "_Episode.palm_pose", "_Episode.board_gap", "WrapCloser.",
+    ("phase 2: pinch command, checks, wrap closer", ("GraspEpisode.pinch_command", "GraspEpisode.hand_torques",
+                                                    "GraspEpisode.drift_in_palm", "GraspEpisode.knife_point",
+                                                    "GraspEpisode.palm_pose", "GraspEpisode.board_gap", "WrapCloser.",
                                                     "run_power_grasp.<locals>.")),
     ("logging: runner lines", ("EpisodeLog.commit",)),
 )
 
 
 def classify(stack: list[str], step_line: str, log_lines: tuple[int, int], step2_line: str = "") -> str | None:
-    inside = [i for i, f in enumerate(stack) if f.startswith(("run_pivot ", "_Episode.run_phase "))]
+    inside = [i for i, f in enumerate(stack) if f.startswith(("run_pivot ", "GraspEpisode.run_phase "))]
     if not inside:
         return None
     frames = stack[inside[0]:]
@@ -55,7 +55,7 @@ def classify(stack: list[str], step_line: str, log_lines: tuple[int, int], step2
             return name
     last = frames[-1]
     if (len(frames) == 1 and last.endswith(f":{step_line})")) or (
-            step2_line and last.startswith("_Episode.tick ") and last.endswith(f":{step2_line})")):
+            step2_line and last.startswith("GraspEpisode.tick ") and last.endswith(f":{step2_line})")):
         return "mj_step (physics)"
     if frames[0].startswith("run_pivot ") and log_lines[0] <= _line(frames[0]) <= log_lines[1]:
         return "logging: runner lines"
@@ -81,12 +81,12 @@ def _runner_lines() -> tuple[str, tuple[int, int]]:
 
 
 def _phase2_step_line() -> str:
-    """The line of phase 2's `mj_step` in `_Episode.tick`."""
+    """The line of phase 2's `mj_step` in `GraspEpisode.tick`."""
     import inspect  # noqa: PLC0415
 
     from knifegrip.sim import power_grasp_episode  # noqa: PLC0415
 
-    lines, start = inspect.getsourcelines(power_grasp_episode._Episode.tick)
+    lines, start = inspect.getsourcelines(power_grasp_episode.GraspEpisode.tick)
     return str(start + next(i for i, line in enumerate(lines) if "mujoco.mj_step(self.model, self.data)" in line))
 
 

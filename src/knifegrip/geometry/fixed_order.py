@@ -154,4 +154,4 @@ def cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     out[2] = a[0] * b[1] - a[1] * b[0]
 
 
-__all__ = ["cholesky_solve", "cross", "dot", "gram_cols", "mat3_mat3", "mat3_vec", "matvec", "quat_to_mat", "rotation_angle_deg", "rotvec_to_mat", "matvec_t", "matvec_t_cols"]
+__all__ = ["cholesky_solve", "cross", "dot", "gram_cols", "mat3_mat3", "mat3_vec", "matvec", "quat_to_mat", "rotation_angle_deg", "rotvec_to_mat", "matvec_t_cols"]

@@ -141,4 +141,4 @@ def write_html_report(report: dict, out_dir: Path) -> Path:
     return path
 
 
-__all__ = ["FINAL_GRASP_PNG", "REPORT_HTML", "VIDEO_MP4", "Threshold", "limits_of", "thresholds", "write_html_report"]
+__all__ = ["FINAL_GRASP_PNG", "REPORT_HTML", "VIDEO_MP4", "write_html_report"]

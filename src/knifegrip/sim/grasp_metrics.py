@@ -43,6 +43,12 @@ def _drift_vs_palm(log, rows: np.ndarray) -> tuple[float, float]:
     return moved, turned
 
 
+HOLDING_TICKS = 50
+"""The grasp's links are those touching on a quarter of the phase's last 50 ticks (0.1 s)."""
+LEFT_HAND_TICKS = 50
+"""With no hand link touching the knife for this many ticks (0.1 s), it has left the hand:
+wrapped links chatter, so one empty tick is not a loss."""
+
 PALM_LINKS = ("rh_C_palm0", "rh_C_palm1", "rh_C_lfmetacarpal")
 """The palm's collision geoms. The Shadow Hand's palm is split at the little finger's
 metacarpal joint (LFJ5, which cups the palm): `rh_C_lfmetacarpal` is the palm's ulnar edge, the

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from knifegrip import jit
 from knifegrip.control.arm_controller import PoseTarget
@@ -100,4 +101,9 @@ def still(position: np.ndarray, rotation: np.ndarray) -> PoseTarget:
     return PoseTarget(position=np.array(position, dtype=float), rotation=np.array(rotation, dtype=float))
 
 
-__all__ = ["TurnAbout", "rotation_matrix", "still"]
+def rotation_deg(R: np.ndarray) -> float:
+    """The angle of the rotation matrix `R` [deg] (scipy's rotation vector)."""
+    return float(np.degrees(np.linalg.norm(Rotation.from_matrix(R).as_rotvec())))
+
+
+__all__ = ["rotation_deg", "TurnAbout", "rotation_matrix", "still"]

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -49,15 +49,15 @@ from knifegrip.control.arm_controller import _arm_tick
 from knifegrip.control.finger_controller import FingerCommand, _pinch_tick
 from knifegrip.control.mujoco_c import mj_geomDistance, mj_getState
 from knifegrip.control.sensing import Reading
-from knifegrip.control.tip_hold import TipChain, TipHold
 from knifegrip.control.wrap import WrapCloser, WrapJoint, WrapSettings
-from knifegrip.geometry import handle_end, mass_properties, point_p0
+from knifegrip.geometry import mass_properties, point_p0
 from knifegrip.geometry.fixed_order import cross, mat3_vec, rotation_angle_deg
 from knifegrip.sim.grasp_log import GraspLog
-from knifegrip.sim.grasp_metrics import links_holding, power_grasp_shape
+from knifegrip.sim.grasp_metrics import HOLDING_TICKS, LEFT_HAND_TICKS, links_holding, power_grasp_shape
+from knifegrip.sim.palm_seat import seat
+from knifegrip.sim.paper_route import reorient_and_enclose, try_release
 from knifegrip.sim.pinch_strength import pinch_strength
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
-from knifegrip.planning.power_grasp import aligned_palm_rotation
 from knifegrip.sim.poses import TurnAbout, still
 from knifegrip.sim.scene import Scene
 from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
@@ -65,11 +65,6 @@ from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
 PHASES2 = ("wrap", "cage", "release", "reorient", "enclose", "tighten", "palm_seat", "rewrap", "lift", "present",
            "hold_present")
 WRAP_FINGERS = ("mf", "rf", "lf")
-HOLDING_TICKS = 50
-"""The grasp's links are those touching on a quarter of the phase's last 50 ticks (0.1 s)."""
-LEFT_HAND_TICKS = 50
-"""With no hand link touching the knife for this many ticks (0.1 s), it has left the hand:
-wrapped links chatter, so one empty tick is not a loss."""
 _LINKS = {"mf": ("proximal", "middle", "distal"), "rf": ("proximal", "middle", "distal"),
           "lf": ("proximal", "middle", "distal")}
 
@@ -221,12 +216,8 @@ class GraspRun:
     log: GraspLog
     metrics: dict
     release_attempt: dict | None
-    episode: _Episode | None = None
+    episode: GraspEpisode | None = None
     """The live episode after the hold (for the disturbance test), None if it failed before."""
-
-
-def _rotation_deg(R: np.ndarray) -> float:
-    return float(np.degrees(np.linalg.norm(Rotation.from_matrix(R).as_rotvec())))
 
 
 _CARRIED = ("thumb_point", "index_point", "thumb_normal", "thumb_ff", "index_ff")
@@ -342,7 +333,7 @@ def _log_row(k, time, phase, knife_pos, knife_rot, palm_pos, palm_rot9, point_k,
     log_board_gap[k] = _board_gap(m, d, board, knife_geoms, fromto)
 
 
-class _Episode:
+class GraspEpisode:
     """The running simulation with phase-1's controllers; one `tick` = one 2 ms control step."""
 
     def __init__(self, scene: Scene, pivot: PivotRun, settings: GraspSettings, observer: TickObserver | None) -> None:
@@ -456,6 +447,14 @@ class _Episode:
         p, R = self.palm_pose()
         r = self.reading
         return R.T @ (r.knife_pos - p), R.T @ r.knife_rot
+
+    def columns(self, fingers: tuple[str, ...]) -> np.ndarray:
+        """Hand-vector columns of the joints of `fingers` (`_columns`)."""
+        return _columns(self, fingers)
+
+    def wrap_joints(self) -> dict[str, list[WrapJoint]]:
+        """The closing joints of fingers 3-5 (`wrap_joints`)."""
+        return wrap_joints(self)
 
     def left_hand(self) -> bool:
         """No hand link touches the knife now nor has in the last `LEFT_HAND_TICKS` ticks."""
@@ -624,7 +623,7 @@ def _set_attrs(obj, saved: dict) -> None:
             setattr(obj, k, v.copy() if isinstance(v, np.ndarray) else v)
 
 
-def wrap_joints(ep: _Episode) -> dict[str, list[WrapJoint]]:
+def wrap_joints(ep: GraspEpisode) -> dict[str, list[WrapJoint]]:
     """Fingers 3-5: J3 then J2 (J1 follows); the little finger's metacarpal J5 last."""
     m = ep.model
     fingers: dict[str, list[WrapJoint]] = {}
@@ -642,7 +641,7 @@ def wrap_joints(ep: _Episode) -> dict[str, list[WrapJoint]]:
     return fingers
 
 
-def _lift_squeeze(ep: _Episode, s: GraspSettings) -> float:
+def _lift_squeeze(ep: GraspEpisode, s: GraspSettings) -> float:
     """The thumb's normal force from the tighten on [N] (see `GraspSettings.lift_friction_ref`).
 
     The thumb's strength is that of the sensed posture (the controller's robot model, fed by the
@@ -665,7 +664,7 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
     """
     if stop_after not in ("grasp", "hold"):
         raise ValueError(f"stop_after must be 'grasp' or 'hold', not {stop_after!r}")
-    ep = _Episode(scene, pivot, settings, observer)
+    ep = GraspEpisode(scene, pivot, settings, observer)
     s = settings
     hold_target = lambda t: ep.palm_target  # noqa: E731
     board_ref = (ep.reading.knife_pos.copy(), ep.reading.knife_rot.copy())
@@ -730,9 +729,9 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
     grasp_type = "fallback pinch-wrap"
     if s.try_release:
         snap = ep.snapshot()
-        attempt = _try_release(ep, hold_target)
+        attempt = try_release(ep, hold_target)
         if attempt["held"] and s.power_route:
-            attempt["power"] = _reorient_and_enclose(ep)
+            attempt["power"] = reorient_and_enclose(ep)
             if attempt["power"]["formed"]:
                 grasp_type = "power"
                 ep.grasp_route = "paper: release, reorient about p5, enclose"
@@ -767,7 +766,7 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
         last = "tighten"
         ep.grasp_shape = power_grasp_shape(links_holding(ep, ep.log.rows(last)[-HOLDING_TICKS:]))
         if s.seat and not ep.grasp_shape[0] and grasp_type == "fallback pinch-wrap":
-            last, stops = _seat(ep, on_board)
+            last, stops = seat(ep, on_board)
             if not ep.phases[-1].success:
                 return fail(ep.phases[-1].reason)
             # the lift ramps the rewrapped joints on from where the rewrap left them
@@ -870,302 +869,13 @@ def pose_error_deg(R: np.ndarray) -> dict[str, float]:
             "spine_slope": float(np.degrees(np.arcsin(min(1.0, abs(R[:, 0] @ z)))))}
 
 
-def _try_release(ep: _Episode, hold_target) -> dict:
-    """Open thumb and index (joint PD toward the pre-grasp posture) and watch the knife."""
-    s = ep.settings
-    r = ep.reading
-    ep.joint_ref[:] = ep.pinch.hold_ref
-    q0 = r.hand_q.copy()
-    ep.release_from = q0
-    ep.joint_ref[:] = np.where(np.isin(np.arange(len(q0)), _columns(ep, ("th", "ff"))), q0, ep.joint_ref)
-    q_open = ep.plan.pregrasp.hand_q()
-    cols = _columns(ep, ("th", "ff"))
-    ep.hand_mode = "joints"
-    t0 = float(ep.data.time)
-    palm_ref = ep.knife_in_palm()
-    worst = [0.0, 0.0]
-    probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
-    board_rot = r.knife_rot.copy()
-    board_ref_pts = r.knife_pos + probes @ board_rot.T
-    still = [0.0, 0.0]  # the knife's motion relative to the board (sensed)
-
-    t_judge = t0 + s.release_duration + s.release_check - 1e-9
-
-    def released() -> str | None:
-        a = min((ep.data.time - t0) / s.release_duration, 1.0)
-        ep.joint_ref[cols] = q0[cols] + a * (q_open[cols] - q0[cols])
-        pos, rot = ep.knife_in_palm()
-        worst[0] = max(worst[0], float(np.linalg.norm(pos - palm_ref[0])))
-        worst[1] = max(worst[1], _rotation_deg(rot @ palm_ref[1].T))
-        k = ep.reading
-        still[0] = max(still[0], float(np.max(np.linalg.norm(k.knife_pos + probes @ k.knife_rot.T - board_ref_pts, axis=1))))
-        still[1] = max(still[1], _rotation_deg(k.knife_rot @ board_rot.T))
-        if ep.data.time >= t_judge and ep.reading.tactile_normal_force.sum() > 0.0:
-            return "thumb and index released, the knife stayed in the hand"
-        return None
-
-    def kept() -> str:
-        if ep.data.time >= t_judge and ep.reading.tactile_normal_force.sum() <= 0.0:
-            return "the paper's release (III-C) failed: with thumb and index open no hand link touches the knife"
-        if s.release_still_m is not None and (still[0] > s.release_still_m or still[1] > s.release_still_deg):
-            return (f"the paper's release (III-C) failed: with thumb and index opening the knife moved "
-                    f"{1000 * still[0]:.1f} mm / {still[1]:.1f}° relative to the board (the knife must stay "
-                    f"within {1000 * s.release_still_m:g} mm / {s.release_still_deg:g}° until the grasp is formed)")
-        if worst[0] > s.drop_m or worst[1] > s.drop_deg:
-            return (f"the paper's release (III-C) failed: with thumb and index open the knife moved "
-                    f"{1000 * worst[0]:.0f} mm / {worst[1]:.0f}° relative to the palm")
-        return ""
-
-    held = ep.run_phase("release", hold_target, released, s.release_duration + s.release_check + 0.5, kept)
-    links = [ep.names[k] for k in np.flatnonzero(ep.reading.tactile_normal_force > 0)]
-    return {"held": held, "moved_m": worst[0], "turned_deg": worst[1], "links_at_end": links,
-            "reason": ep.phases[-1].reason}
-
-
-def _reorient_and_enclose(ep: _Episode) -> dict:
-    """The paper's t5 → t6 after a release that held: the palm turns about p5 (the little
-    finger's distal link) onto the knife frame (`aligned_palm_rotation`), fingers 3-5 holding
-    their tips where they are (`TipHold`; with `reorient_hold_tips` off, their joint targets
-    stay and they follow the palm); then thumb and index close
-    again along the line from their open posture through the pinch posture until one of their
-    links touches. A power grasp is formed when the palm and at least four fingers, the thumb
-    among them, touch the handle. The knife must stay within `release_still_m` /
-    `release_still_deg` of the board's frame throughout (phases 1-5 of issue 4)."""
-    s = ep.settings
-    r = ep.reading
-    lf = ep.model.body("rh_lfdistal").id
-    p5 = ep.robot.data.xipos[lf].copy()
-    _, palm_rot = ep.palm_pose()
-    goal = aligned_palm_rotation(palm_rot, r.knife_rot)
-    start = ep.palm_target
-    rotvec = Rotation.from_matrix(goal @ palm_rot.T).as_rotvec()
-    turn = TurnAbout(p5, start.position, start.rotation, rotvec, np.zeros(3), s.reorient_duration, float(ep.data.time))
-    ref_pos, ref_rot = r.knife_pos.copy(), r.knife_rot.copy()
-    out = {"formed": False, "turn_deg": float(np.degrees(np.linalg.norm(rotvec))), "links": [], "reason": ""}
-
-    probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
-    ref_points = ref_pos + probes @ ref_rot.T
-
-    def kept() -> str:
-        # the point and the butt, as the release and the phase-2 motion measure it
-        k = ep.reading
-        moved = float(np.max(np.linalg.norm(k.knife_pos + probes @ k.knife_rot.T - ref_points, axis=1)))
-        turned = _rotation_deg(k.knife_rot @ ref_rot.T)
-        if s.release_still_m is not None and (moved > s.release_still_m or turned > s.release_still_deg):
-            return f"the knife moved {1000 * moved:.1f} mm / {turned:.1f}° relative to the board"
-        if ep.left_hand():
-            return f"no hand link has touched the knife for {LEFT_HAND_TICKS} ticks"
-        return ""
-
-    hold = _tip_hold(ep) if s.reorient_hold_tips else None
-    if hold is not None:
-        hold.start()
-
-    def turned() -> str | None:
-        if hold is not None:
-            hold.correct(ep.joint_ref)
-        return f"palm turned {out['turn_deg']:.1f}° about p5" if ep.data.time >= turn.end_time + s.dwell - 1e-9 else None
-
-    if not ep.run_phase("reorient", turn, turned, s.reorient_duration + s.dwell + 0.5, kept):
-        out["reason"] = "reorient: " + ep.phases[-1].reason
-        return out
-    end = turn(turn.end_time)
-    ep.palm_target = still(end.position, end.rotation)
-
-    cols = _columns(ep, ("th", "ff"))
-    q_open = ep.reading.hand_q[cols].copy()
-    q_pinch = ep.release_from[cols]  # the pinch posture the release opened from
-    step = q_pinch - q_open
-    length = float(np.max(np.abs(step)))
-    lo, hi = np.array([ep.model.joint(HAND_JOINTS[c]).range for c in cols]).T
-    progress = {"th": 0.0, "ff": 0.0}
-    stopped: dict[str, str] = {}
-    finger_cols = {f: np.isin(cols, _columns(ep, (f,))) for f in progress}
-    finger_slots = {f: [ep.slot[n] for n in ep.names if n.startswith(f"rh_C_{f}")] for f in progress}
-    t_last = [float(ep.data.time)]
-
-    def enclosed() -> str | None:
-        k = ep.reading
-        dt = k.time - t_last[0]
-        t_last[0] = k.time
-        for f in progress:
-            if f in stopped:
-                continue
-            if (k.tactile_normal_force[finger_slots[f]] > s.wrap.touch).any():
-                stopped[f] = "contact"
-                continue
-            progress[f] += s.enclose_speed * dt / max(length, 1e-9)
-            if progress[f] >= s.enclose_overshoot:
-                stopped[f] = "end of path"
-        target = ep.joint_ref[cols].copy()
-        for f, a in progress.items():
-            m = finger_cols[f]
-            target[m] = np.clip(q_open[m] + a * step[m], lo[m], hi[m])
-        ep.joint_ref[cols] = target
-        if len(stopped) == len(progress):
-            return "; ".join(f"{f}: {why}" for f, why in stopped.items())
-        return None
-
-    if not ep.run_phase("enclose", lambda t: ep.palm_target, enclosed, s.enclose_timeout, kept):
-        out["reason"] = "enclose: " + ep.phases[-1].reason
-        return out
-    links = links_holding(ep, ep.log.rows("enclose")[-HOLDING_TICKS:])
-    out["links"] = links
-    out["formed"], shape = power_grasp_shape(links)
-    out["reason"] = ("power grasp: " if out["formed"] else "no power grasp: ") + shape + " on the handle"
-    if not out["formed"]:
-        ep.phases[-1].success = False
-        ep.phases[-1].reason = out["reason"]
-    return out
-
-
-def _tip_hold(ep: _Episode) -> TipHold:
-    """Fingers 3-5 holding their distal links' centres where they are."""
-    return TipHold(ep.robot, tuple(TipChain.finger(ep.model.body(f"rh_{f}distal").id, FINGER_JOINTS[f], ep.col)
-                                   for f in WRAP_FINGERS))
-
-
-def _recently_touching(ep: _Episode, slots: list[int]) -> bool:
-    """Whether one of the tactile `slots` sensed the knife in the last `HOLDING_TICKS` ticks
-    (the log's link forces are the tactile readings; wrapped links chatter, so one tick is not
-    enough to say a link is off the handle)."""
-    log = ep.log
-    recent = log.link_force[max(log.n - HOLDING_TICKS, 0):log.n][:, slots]
-    return bool((recent > ep.settings.wrap.touch).any())
-
-
-def _seat(ep: _Episode, check: Callable[[], str]) -> tuple[str, dict[int, float]]:
-    """`palm_seat` if no palm link touches the handle, then `rewrap` for the fingers of 3-5 none
-    of whose links touch it, each ending early if `check()` names a failure (the knife off the
-    board or out of the hand). Returns the last phase run and the rewrapped joints' targets
-    (column -> rad, followers included)."""
-    from knifegrip.sim.grasp_metrics import PALM_LINKS  # noqa: PLC0415
-
-    last = "tighten"
-    ep.seat = {"travel_m": 0.0, "rewrap": []}
-    if not _recently_touching(ep, [ep.slot[n] for n in PALM_LINKS]):
-        if not _palm_seat(ep, check):
-            return "palm_seat", {}
-        last = "palm_seat"
-    fingers = wrap_joints(ep)
-    lost = {f: js for f, js in fingers.items() if not _recently_touching(ep, list(js[0].descendant_slots))}
-    if not lost:
-        return last, {}
-    return "rewrap", _rewrap(ep, lost, check)
-
-
-def _palm_to_handle(ep: _Episode, reach: float = 0.02) -> np.ndarray | None:
-    """Unit direction (world) from the palm's point nearest the knife to the knife's nearest
-    point, in the controller's own model: the robot at its encoders and the knife at its vision
-    pose (its shape is known, as the planner knows it), in a scratch copy of the robot model's
-    data. None if no palm link is within `reach` [m] of the knife."""
-    from knifegrip.sim.grasp_metrics import PALM_LINKS  # noqa: PLC0415
-
-    m = ep.robot.model
-    d = mujoco.MjData(m)
-    d.qpos[:] = ep.robot.data.qpos
-    adr = int(m.jnt_qposadr[m.body_jntadr[ep.scene.knife_body_id]])
-    r = ep.reading
-    d.qpos[adr:adr + 3] = r.knife_pos
-    mujoco.mju_mat2Quat(d.qpos[adr + 3:adr + 7], np.ascontiguousarray(r.knife_rot).reshape(9))
-    mujoco.mj_kinematics(m, d)
-    best, fromto = reach, np.zeros(6)
-    direction = None
-    for name in PALM_LINKS:
-        for g in ep.knife_geoms:
-            gap = mujoco.mj_geomDistance(m, d, m.geom(name).id, g, reach, fromto)
-            span = fromto[3:] - fromto[:3]
-            if 0.0 < gap < best and np.linalg.norm(span) > 1e-9:
-                best, direction = gap, span / np.linalg.norm(span)
-    return direction
-
-
-def _palm_seat(ep: _Episode, check: Callable[[], str]) -> bool:
-    """The arm moves the palm toward the handle (`_palm_to_handle`, else along the palm normal)
-    at `seat_speed`, at most `seat_travel`, until a palm link senses the knife, then dwells. The
-    thumb's and the index's fingertip targets stay where they are in the world (the palm moves,
-    not the knife); fingers 3-5 keep their joint targets. The palm stops advancing if the knife
-    moves more than `release_still_m` / `_deg` relative to the board (issue 4's bound until the
-    grasp is formed). Toward the handle rather than along the normal: a short handle stops at
-    the palm box's distal edge, 34-37° from the normal toward the fingers (paring at μ = 1.5:
-    3 mm along the normal left a 0.1 mm gap, 2.2 mm toward the handle touched)."""
-    from knifegrip.sim.grasp_metrics import PALM_LINKS  # noqa: PLC0415
-
-    s = ep.settings
-    slots = [ep.slot[n] for n in PALM_LINKS]
-    p0, R = ep.palm_target.position.copy(), ep.palm_target.rotation.copy()
-    toward = _palm_to_handle(ep)
-    normal = R @ np.array([0.0, -1.0, 0.0]) if toward is None else toward
-    ep.seat["direction_in_palm"] = (R.T @ normal).tolist()
-    c = ep._cmd_palm
-    thumb_w, index_w = p0 + R @ c["thumb_point"], p0 + R @ c["index_point"]
-    probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
-    ref_rot = ep.reading.knife_rot.copy()
-    ref_pts = ep.reading.knife_pos + probes @ ref_rot.T
-    t0 = float(ep.data.time)
-    state = {"stop": None, "d": 0.0, "why": ""}
-    bound_m = s.release_still_m if s.release_still_m is not None else math.inf
-
-    def target(t: float):
-        if state["stop"] is None:
-            state["d"] = min(s.seat_speed * (t - t0), s.seat_travel)
-        p = p0 + state["d"] * normal
-        c["thumb_point"], c["index_point"] = R.T @ (thumb_w - p), R.T @ (index_w - p)
-        ep.palm_target = still(p, R)
-        return ep.palm_target
-
-    def seated() -> str | None:
-        k = ep.reading
-        if state["stop"] is None:
-            moved = float(np.max(np.linalg.norm(k.knife_pos + probes @ k.knife_rot.T - ref_pts, axis=1)))
-            if (k.tactile_normal_force[slots] > s.wrap.touch).any():
-                state["why"] = "the palm touches the handle"
-            elif moved > bound_m or _rotation_deg(k.knife_rot @ ref_rot.T) > s.release_still_deg:
-                state["why"] = "the knife moved with the palm"
-            elif state["d"] >= s.seat_travel - 1e-12:
-                state["why"] = "full travel, no palm touch"
-            if state["why"]:
-                state["stop"] = float(ep.data.time)
-        if state["stop"] is not None and ep.data.time >= state["stop"] + s.seat_dwell - 1e-9:
-            return f"palm moved {1000 * state['d']:.1f} mm toward the handle: {state['why']}"
-        return None
-
-    ok = ep.run_phase("palm_seat", target, seated, s.seat_travel / s.seat_speed + s.seat_dwell + 0.5, check)
-    ep.seat["travel_m"] = state["d"]
-    return ok
-
-
-def _rewrap(ep: _Episode, lost: dict[str, list[WrapJoint]], check: Callable[[], str]) -> dict[int, float]:
-    """The wrap's closer again on the fingers in `lost`, each joint from where it is (stopping on
-    a touch, its limit or a block), then a dwell. Returns the targets (column -> rad, followers
-    included) of the joints that ended past 0.05 rad (the ones the lift presses harder)."""
-    s = ep.settings
-    closer = WrapCloser(lost, ep.reading.hand_q, s.wrap)
-    ep.seat["rewrap"] = sorted(lost)
-    done_at = [None]
-    stops: dict[int, float] = {}
-
-    def rewrapped() -> str | None:
-        refs = closer.update(ep.reading)
-        ep.set_refs(refs)
-        if closer.done and done_at[0] is None:
-            done_at[0] = float(ep.data.time)
-            stops.update({c: v for c, v in refs.items() if ep.reading.hand_q[c] > 0.05})
-        if done_at[0] is not None and ep.data.time >= done_at[0] + s.seat_dwell - 1e-9:
-            return "; ".join(f"{f}: {'/'.join(r)}" for f, r in closer.stop_reason.items())
-        return None
-
-    ep.run_phase("rewrap", lambda t: ep.palm_target, rewrapped, s.wrap_timeout, check)
-    return stops
-
-
-def _columns(ep: _Episode, fingers: tuple[str, ...]) -> np.ndarray:
+def _columns(ep: GraspEpisode, fingers: tuple[str, ...]) -> np.ndarray:
 
     return np.array([ep.col[j] for f in fingers for j in FINGER_JOINTS[f]] +
                     ([ep.col["rh_FFJ1"]] if "ff" in fingers and "rh_FFJ1" not in FINGER_JOINTS["ff"] else []))
 
 
-def _metrics(ep: _Episode, board_ref) -> dict:
+def _metrics(ep: GraspEpisode, board_ref) -> dict:
     from knifegrip.sim.grasp_metrics import grasp_metrics  # noqa: PLC0415
 
     return grasp_metrics(ep, board_ref)
