@@ -64,6 +64,7 @@ def one_episode(seed: int, disturbance: bool) -> str:
     import tomli_w  # noqa: PLC0415
 
     from knifegrip.episode import run_scenario  # noqa: PLC0415
+    from knifegrip.report.grasp_report import GraspLimits, disturbance_minima, knife_weight  # noqa: PLC0415
     from knifegrip.scenario import Scenario  # noqa: PLC0415
 
     spec = random_knife(seed)
@@ -72,7 +73,7 @@ def one_episode(seed: int, disturbance: bool) -> str:
         path.write_text(tomli_w.dumps(spec.model_dump(mode="json")))
         r = run_scenario(Scenario(knife=str(path), phases="all", disturbance=disturbance), out=None)
     m, b, h = r["metrics"], spec.blade, spec.handle
-    weight = r["knife"]["mass_kg"] * 9.81
+    weight = knife_weight(r)
     verdict = "pass" if r["success"] else ("refused" if r["reason"].startswith("refused before lifting")
                                            else f"**fails** ({r['failure_phase']})")
 
@@ -80,9 +81,12 @@ def one_episode(seed: int, disturbance: bool) -> str:
         return "–" if m.get(a) is None else f"{1000 * m[a]:.1f} / {m[b]:.1f}"
 
     limits = m.get("disturbance_limits") or {}
-    forces = [v for k, v in limits.items() if k.endswith("_N")]
-    torques = [v for k, v in limits.items() if k.endswith("_Nm")]
-    ratios = "–" if not limits else f"{min(forces) / weight:.1f} / {min(torques) / (0.05 * weight):.1f}"
+    if limits:
+        force, torque = disturbance_minima(limits)
+        force_goal, torque_goal = GraspLimits().disturbance_targets(weight)
+        ratios = f"{force / force_goal:.1f} / {torque / torque_goal:.1f}"
+    else:
+        ratios = "–"
     lift = "–" if m.get("lift_height_m") is None else f"{1000 * m['lift_height_m']:.0f}"
     return (f"| {seed} | {b.tip} | {h.shape} | {1000 * b.length:.0f} × {1000 * b.height:.0f} | "
             f"{1000 * h.length:.0f} × {1000 * h.height:.0f} × {1000 * h.thickness:.0f} | {r['pinch'].get('family', '–') if r.get('pinch') else '–'} | "

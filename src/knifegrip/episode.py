@@ -31,6 +31,8 @@ import mujoco
 import numpy as np
 
 from knifegrip import __version__
+from knifegrip.geometry import mass_properties
+from knifegrip.report.grasp_report import judge_grasp
 from knifegrip.report.knife_summary import knife_summary
 from knifegrip.report.outputs import RunOutputs
 from knifegrip.scenario import Scenario, scenario_to_toml
@@ -142,7 +144,6 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
                                 stop_after=PHASE2_STOPS[scenario.phases])
         wall_s += time.perf_counter() - start
         records += grasp.phases
-        from knifegrip.geometry import mass_properties  # noqa: PLC0415
         from knifegrip.sim.grasp_timeseries import merge_logs  # noqa: PLC0415
 
         log = merge_logs(result.log, grasp.log, grasp.log.link_names, mass_properties(knife).com)
@@ -160,9 +161,6 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
             search_s = time.perf_counter() - start
         if success and grasp.success:
             # issue 4's criteria on the grasp the phases formed (report/grasp_report.py)
-            from knifegrip.geometry import mass_properties  # noqa: PLC0415
-            from knifegrip.report.grasp_report import judge_grasp  # noqa: PLC0415
-
             weight = mass_properties(knife).mass * float(np.linalg.norm(built.model.opt.gravity))
             ok, why, at = judge_grasp(phase2, weight, scenario.limits.to_grasp_limits())
             if not ok:

@@ -30,6 +30,19 @@ class GraspLimits:
     disturbance_torque_arm_m: float = 0.05
     """Each torque limit must be at least m‖g‖ times this arm [m]."""
 
+    def disturbance_targets(self, weight_N: float) -> tuple[float, float]:
+        """The least force limit [N] and the least torque limit [N m] for a knife of weight `weight_N`."""
+        return self.disturbance_force_weights * weight_N, self.disturbance_torque_arm_m * weight_N
+
+
+STANDARD_GRAVITY = 9.81
+"""[m/s²], the scene's gravity (`SceneConfig`)."""
+
+
+def knife_weight(report: dict) -> float:
+    """m‖g‖ of a report's knife [N]."""
+    return (report.get("knife") or {}).get("mass_kg", 0.0) * STANDARD_GRAVITY
+
 
 def disturbance_minima(limits: dict) -> tuple[float, float]:
     """The smallest force limit [N] and the smallest torque limit [N m] of `disturbance_limits`."""
@@ -62,8 +75,7 @@ def judge_grasp(phase2: dict, weight_N: float, limits: GraspLimits = GraspLimits
     found = phase2.get("disturbance_limits")
     if found:
         force_min, torque_min = disturbance_minima(found)
-        force_goal = limits.disturbance_force_weights * weight_N
-        torque_goal = weight_N * limits.disturbance_torque_arm_m
+        force_goal, torque_goal = limits.disturbance_targets(weight_N)
         if force_min < force_goal or torque_min < torque_goal:
             low = [k for k, v in found.items() if v < (force_goal if k.endswith("_N") else torque_goal)]
             return False, (f"the grasp resists less than its targets ({force_goal:.3g} N, {torque_goal:.3g} N m) "
@@ -71,4 +83,4 @@ def judge_grasp(phase2: dict, weight_N: float, limits: GraspLimits = GraspLimits
     return True, "", None
 
 
-__all__ = ["GraspLimits", "disturbance_minima", "judge_grasp"]
+__all__ = ["STANDARD_GRAVITY", "GraspLimits", "disturbance_minima", "judge_grasp", "knife_weight"]

@@ -17,6 +17,7 @@ from typing import Any
 
 from jinja2 import Environment, PackageLoader, StrictUndefined, select_autoescape
 
+from knifegrip.report.grasp_report import knife_weight
 from knifegrip.report.thresholds import grasp_limits_of, grasp_thresholds, limits_of, thresholds
 
 REPORT_HTML = "report.html"
@@ -63,7 +64,7 @@ def _metric_rows(report: dict) -> list[dict[str, Any]]:
     for key, value in (metrics.get("disturbance_limits") or {}).items():
         metrics[f"disturbance_limits.{key}"] = value
     rows, checked = [], set()
-    weight = (report.get("knife") or {}).get("mass_kg", 0.0) * 9.81
+    weight = knife_weight(report)
     judged = [th for th in thresholds(limits_of(report)) if th.key in metrics]
     if metrics.get("grasp_type") is not None:  # phase 2 ran: what of it ran (a null is a phase not run)
         judged += [th for th in grasp_thresholds(grasp_limits_of(report), weight) if metrics.get(th.key) is not None]

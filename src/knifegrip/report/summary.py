@@ -10,7 +10,7 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
-from knifegrip.report.grasp_report import disturbance_minima
+from knifegrip.report.grasp_report import disturbance_minima, knife_weight
 from knifegrip.report.thresholds import grasp_limits_of, grasp_thresholds
 
 
@@ -99,8 +99,8 @@ def _grasp_rows(table: Table, report: dict) -> None:
     m = report["metrics"]
     if m.get("grasp_type") is None:
         return
-    weight = report["knife"]["mass_kg"] * 9.81
-    for th in grasp_thresholds(grasp_limits_of(report), weight):
+    weight, limits = knife_weight(report), grasp_limits_of(report)
+    for th in grasp_thresholds(limits, weight):
         value = m.get(th.key)
         if value is None or th.key.startswith("disturbance_limits."):
             continue
@@ -108,9 +108,8 @@ def _grasp_rows(table: Table, report: dict) -> None:
         table.add_row(th.label, shown, th.limit_text(), _mark(th.passes(value)))
     found = m.get("disturbance_limits")
     if found:
-        limits = grasp_limits_of(report)
         force, torque = disturbance_minima(found)
-        force_goal, torque_goal = limits.disturbance_force_weights * weight, limits.disturbance_torque_arm_m * weight
+        force_goal, torque_goal = limits.disturbance_targets(weight)
         table.add_row("least disturbance force limit (12 directions)", f"{force:.2f} N", f"≥ {force_goal:.3g} N",
                       _mark(force >= force_goal))
         table.add_row("least disturbance torque limit", f"{torque:.3f} N m", f"≥ {torque_goal:.3g} N m",

@@ -80,9 +80,10 @@ def grasp_thresholds(limits: GraspLimits, weight_N: float) -> tuple[Threshold, .
     ]
     if limits.power_grasp:
         rows.insert(2, Threshold("grasp_type", "grasp at the end of phase 5", "==", "power"))
+    force_goal, torque_goal = limits.disturbance_targets(weight_N)
     for key in DISTURBANCE_KEYS:
         force = key.endswith("_N")
-        bound = limits.disturbance_force_weights * weight_N if force else limits.disturbance_torque_arm_m * weight_N
+        bound = force_goal if force else torque_goal
         rows.append(Threshold(f"disturbance_limits.{key}", f"disturbance limit {key.rsplit('_', 1)[0]}", ">=",
                               bound, "N" if force else "N m"))
     return tuple(rows)

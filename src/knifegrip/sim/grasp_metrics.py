@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from knifegrip.geometry import handle_end
 
 CONTACT_N = 0.01
 """A hand link touches the knife when its normal force exceeds this [N]."""
@@ -80,7 +79,7 @@ def power_grasp_shape(links: list[str]) -> tuple[bool, str]:
 
 def grasp_metrics(ep, board_ref) -> dict:
     log = ep.log
-    probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
+    probes = ep.probes
     out: dict = {}
     # stillness relative to the board (issue 4, phases 1-5), each phase from its own start: wrap,
     # release, reorient and enclose (attempts count, undone or not) and tighten; the cage turns the knife

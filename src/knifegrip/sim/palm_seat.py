@@ -16,9 +16,8 @@ import mujoco
 import numpy as np
 
 from knifegrip.control.wrap import WrapCloser, WrapJoint
-from knifegrip.geometry import handle_end
 from knifegrip.sim.grasp_metrics import HOLDING_TICKS, PALM_LINKS
-from knifegrip.sim.poses import rotation_deg, still
+from knifegrip.sim.poses import still
 
 if TYPE_CHECKING:  # the episode that calls these (no import at run time: it imports this module)
     from knifegrip.sim.power_grasp_episode import GraspEpisode
@@ -92,9 +91,7 @@ def _palm_seat(ep: GraspEpisode, check: Callable[[], str]) -> bool:
     ep.seat["direction_in_palm"] = (R.T @ normal).tolist()
     c = ep._cmd_palm
     thumb_w, index_w = p0 + R @ c["thumb_point"], p0 + R @ c["index_point"]
-    probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
-    ref_rot = ep.reading.knife_rot.copy()
-    ref_pts = ep.reading.knife_pos + probes @ ref_rot.T
+    board = ep.board_mark()
     t0 = float(ep.data.time)
     state = {"stop": None, "d": 0.0, "why": ""}
     bound_m = s.release_still_m if s.release_still_m is not None else math.inf
@@ -110,10 +107,10 @@ def _palm_seat(ep: GraspEpisode, check: Callable[[], str]) -> bool:
     def seated() -> str | None:
         k = ep.reading
         if state["stop"] is None:
-            moved = float(np.max(np.linalg.norm(k.knife_pos + probes @ k.knife_rot.T - ref_pts, axis=1)))
+            moved, turned = ep.moved_from(board)
             if (k.tactile_normal_force[slots] > s.wrap.touch).any():
                 state["why"] = "the palm touches the handle"
-            elif moved > bound_m or rotation_deg(k.knife_rot @ ref_rot.T) > s.release_still_deg:
+            elif moved > bound_m or turned > s.release_still_deg:
                 state["why"] = "the knife moved with the palm"
             elif state["d"] >= s.seat_travel - 1e-12:
                 state["why"] = "full travel, no palm touch"

@@ -16,7 +16,6 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from knifegrip.control.tip_hold import TipChain, TipHold
-from knifegrip.geometry import handle_end
 from knifegrip.planning.power_grasp import aligned_palm_rotation
 from knifegrip.sim.grasp_metrics import HOLDING_TICKS, LEFT_HAND_TICKS, links_holding, power_grasp_shape
 from knifegrip.sim.pivot_geometry import WRAP_FINGERS
@@ -41,9 +40,7 @@ def try_release(ep: GraspEpisode, hold_target) -> dict:
     t0 = float(ep.data.time)
     palm_ref = ep.knife_in_palm()
     worst = [0.0, 0.0]
-    probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
-    board_rot = r.knife_rot.copy()
-    board_ref_pts = r.knife_pos + probes @ board_rot.T
+    board = ep.board_mark()
     still = [0.0, 0.0]  # the knife's motion relative to the board (sensed)
 
     t_judge = t0 + s.release_duration + s.release_check - 1e-9
@@ -54,9 +51,8 @@ def try_release(ep: GraspEpisode, hold_target) -> dict:
         pos, rot = ep.knife_in_palm()
         worst[0] = max(worst[0], float(np.linalg.norm(pos - palm_ref[0])))
         worst[1] = max(worst[1], rotation_deg(rot @ palm_ref[1].T))
-        k = ep.reading
-        still[0] = max(still[0], float(np.max(np.linalg.norm(k.knife_pos + probes @ k.knife_rot.T - board_ref_pts, axis=1))))
-        still[1] = max(still[1], rotation_deg(k.knife_rot @ board_rot.T))
+        moved, turned = ep.moved_from(board)
+        still[0], still[1] = max(still[0], moved), max(still[1], turned)
         if ep.data.time >= t_judge and ep.reading.tactile_normal_force.sum() > 0.0:
             return "thumb and index released, the knife stayed in the hand"
         return None
@@ -97,17 +93,11 @@ def reorient_and_enclose(ep: GraspEpisode) -> dict:
     start = ep.palm_target
     rotvec = Rotation.from_matrix(goal @ palm_rot.T).as_rotvec()
     turn = TurnAbout(p5, start.position, start.rotation, rotvec, np.zeros(3), s.reorient_duration, float(ep.data.time))
-    ref_pos, ref_rot = r.knife_pos.copy(), r.knife_rot.copy()
+    board = ep.board_mark()
     out = {"formed": False, "turn_deg": float(np.degrees(np.linalg.norm(rotvec))), "links": [], "reason": ""}
 
-    probes = np.array([ep.point_k, handle_end(ep.scene.config.knife)])
-    ref_points = ref_pos + probes @ ref_rot.T
-
     def kept() -> str:
-        # the point and the butt, as the release and the phase-2 motion measure it
-        k = ep.reading
-        moved = float(np.max(np.linalg.norm(k.knife_pos + probes @ k.knife_rot.T - ref_points, axis=1)))
-        turned = rotation_deg(k.knife_rot @ ref_rot.T)
+        moved, turned = ep.moved_from(board)  # the point and the butt, as the phase-2 motion
         if s.release_still_m is not None and (moved > s.release_still_m or turned > s.release_still_deg):
             return f"the knife moved {1000 * moved:.1f} mm / {turned:.1f}° relative to the board"
         if ep.left_hand():

@@ -50,7 +50,7 @@ from knifegrip.control.finger_controller import FingerCommand, _pinch_tick
 from knifegrip.control.mujoco_c import mj_geomDistance, mj_getState
 from knifegrip.control.sensing import Reading
 from knifegrip.control.wrap import WrapCloser, WrapJoint, WrapSettings
-from knifegrip.geometry import mass_properties, point_p0
+from knifegrip.geometry import handle_end, mass_properties, point_p0
 from knifegrip.geometry.fixed_order import cross, mat3_vec, rotation_angle_deg
 from knifegrip.sim.grasp_log import GraspLog
 from knifegrip.sim.grasp_metrics import HOLDING_TICKS, LEFT_HAND_TICKS, links_holding, power_grasp_shape
@@ -58,7 +58,7 @@ from knifegrip.sim.palm_seat import seat
 from knifegrip.sim.paper_route import reorient_and_enclose, try_release
 from knifegrip.sim.pinch_strength import pinch_strength
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
-from knifegrip.sim.poses import TurnAbout, still
+from knifegrip.sim.poses import TurnAbout, rotation_deg, still
 from knifegrip.sim.scene import Scene
 from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
 
@@ -349,6 +349,8 @@ class GraspEpisode:
         self.tick_offset = pivot.log.n
         spec = scene.config.knife
         self.point_k = pivot.extra.get("point_k", point_p0(spec))  # the point phase 1 pivoted about
+        self.probes = np.array([self.point_k, handle_end(spec)])
+        """The knife's point and butt (knife frame): where its motion relative to the board is measured."""
         self.com_k = mass_properties(spec).com
         self.mu = scene.config.contact.mu
         m = self.model
@@ -455,6 +457,19 @@ class GraspEpisode:
     def wrap_joints(self) -> dict[str, list[WrapJoint]]:
         """The closing joints of fingers 3-5 (`wrap_joints`)."""
         return wrap_joints(self)
+
+    def board_mark(self) -> tuple[np.ndarray, np.ndarray]:
+        """The sensed knife's point and butt (world) and orientation now, for `moved_from`."""
+        r = self.reading
+        return r.knife_pos + self.probes @ r.knife_rot.T, r.knife_rot.copy()
+
+    def moved_from(self, mark: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
+        """How far [m] the sensed point or butt moved since `board_mark` gave `mark`, and by how
+        much [deg] the knife turned: its motion relative to the board (issue 4's 5 mm / 5°)."""
+        points, rot = mark
+        k = self.reading
+        moved = float(np.max(np.linalg.norm(k.knife_pos + self.probes @ k.knife_rot.T - points, axis=1)))
+        return moved, rotation_deg(k.knife_rot @ rot.T)
 
     def left_hand(self) -> bool:
         """No hand link touches the knife now nor has in the last `LEFT_HAND_TICKS` ticks."""
