@@ -34,6 +34,7 @@ def test_a_grasp_at_every_bound_passes():
     ({"hold_drift_deg": 3.0}, "in the hold", "hold_present"),
     ({"disturbance_limits": {**GOOD["disturbance_limits"], "-rz_Nm": 0.099}}, "in -rz_Nm", "disturbance"),
     ({"disturbance_limits": {**GOOD["disturbance_limits"], "+y_N": 1.99}}, "in +y_N", "disturbance"),
+    ({"phase2_mujoco_warnings": 1, "phase2_warned_in": "lift"}, "MuJoCo raised 1 warning in phase 2", "lift"),
 ])
 def test_each_criterion_fails_with_its_reason_and_phase(change, words, phase):
     ok, reason, at = judge_grasp({**GOOD, **change}, WEIGHT)
@@ -46,12 +47,25 @@ def test_only_what_ran_is_judged_and_the_power_requirement_can_be_lifted():
     assert judge_grasp({**GOOD, "grasp_type": "fallback pinch-wrap"}, WEIGHT, GraspLimits(power_grasp=False))[0]
 
 
+def test_a_phase_one_whose_simulation_warned_fails_before_any_other_invariant():
+    from types import SimpleNamespace
+
+    from knifegrip.report.pivot_report import judge
+
+    metrics = {"mujoco_warnings": 2, "knife_motion_before_pivot_m": 0.0, "tip_slip_max_m": 0.5,
+               "board_contact_lost_s": 0.0, "pinch_contact_lost_s": 0.0, "pivot_angle_error_deg": 0.0,
+               "handle_palm_contact": True}
+    ok, reason = judge(SimpleNamespace(success=True, reason=""), metrics)
+    assert not ok and reason.startswith("MuJoCo raised 2 warnings in phase 1")
+
+
 def test_the_thresholds_scale_with_the_knifes_weight():
     rows = {th.key: th for th in grasp_thresholds(GraspLimits(), 3.0)}
     assert rows["disturbance_limits.+x_N"].bound == 3.0
     assert rows["disturbance_limits.-ry_Nm"].bound == pytest.approx(0.15)
     assert rows["grasp_type"].passes("power") and not rows["grasp_type"].passes("fallback pinch-wrap")
     assert rows["lift_height_m"].passes(0.10) and not rows["hold_drift_deg"].passes(3.0)
+    assert rows["phase2_mujoco_warnings"].passes(0) and not rows["phase2_mujoco_warnings"].passes(1)
     assert "grasp_type" not in {th.key for th in grasp_thresholds(GraspLimits(power_grasp=False), 3.0)}
 
 

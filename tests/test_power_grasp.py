@@ -130,6 +130,18 @@ def test_the_trial_tells_a_held_knife_from_a_knocked_out_one(chef_phase2):
     assert not knocked["ok"] and (knocked["moved_m"] > 0.01 or knocked["turned_deg"] > 10.0)
 
 
+def test_a_trial_whose_simulation_diverges_is_not_survived_and_leaves_the_held_state_bit_for_bit(chef_phase2):
+    from knifegrip.sim.disturbance import DisturbanceSettings, survives
+
+    ep = chef_phase2[1].episode
+    snap, before = ep.snapshot(), _state(ep)
+    # 1000 N m about the handle: ~10^8 rad/s^2 on the chef knife; MuJoCo resets its data
+    blown = survives(ep, snap, "+rx_Nm", 1000.0, DisturbanceSettings())
+    assert blown["unstable"] and not blown["ok"]
+    assert np.array_equal(_state(ep), before)
+    assert not survives(ep, snap, "+x_N", 0.0, DisturbanceSettings())["unstable"]
+
+
 def test_bisection_brackets_each_direction_within_its_resolution(monkeypatch):
     from knifegrip.sim import disturbance
 
@@ -138,7 +150,7 @@ def test_bisection_brackets_each_direction_within_its_resolution(monkeypatch):
 
     def fake(ep, snap, direction, magnitude, settings):
         calls.append((direction, magnitude))
-        return {"ok": magnitude <= true_limit[direction]}
+        return {"ok": magnitude <= true_limit[direction], "unstable": magnitude > 1.9}
 
     monkeypatch.setattr(disturbance, "survives", fake)
 
@@ -155,6 +167,7 @@ def test_bisection_brackets_each_direction_within_its_resolution(monkeypatch):
         else:
             step = top / 2**s.steps
             assert value <= true_limit[d] < value + step + 1e-12 and d not in out["disturbance_capped"]
+    assert out["disturbance_unstable_trials"] == [[d, m] for d, m in calls if m > 1.9]
 
 
 def test_restoring_a_snapshot_replays_the_uninterrupted_episode_bit_for_bit(chef_phase2):

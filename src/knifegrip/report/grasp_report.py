@@ -57,6 +57,10 @@ def judge_grasp(phase2: dict, weight_N: float, limits: GraspLimits = GraspLimits
     `phase2` is the report's ``phase2`` record, `weight_N` the knife's m‖g‖. The first criterion
     that fails gives the reason, in one sentence, and the phase it belongs to.
     """
+    warned = phase2.get("phase2_mujoco_warnings", 0)
+    if warned:
+        return False, (f"MuJoCo raised {warned} warning{'s' if warned != 1 else ''} in phase 2 (a diverged step "
+                       "resets the simulation): its outcome is not physics"), phase2.get("phase2_warned_in")
     moved, turned = phase2.get("phase2_knife_motion_m"), phase2.get("phase2_knife_motion_deg")
     if moved is not None and (moved > limits.phase2_motion_m or turned > limits.phase2_motion_deg):
         return False, (f"the knife moved {1000 * moved:.1f} mm / {turned:.1f}° relative to the board before the "

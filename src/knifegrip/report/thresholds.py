@@ -59,6 +59,7 @@ def thresholds(limits: PivotLimits) -> tuple[Threshold, ...]:
         Threshold("handle_palm_contact", "handle touches the hand at the end", "is", True),
         Threshold("torque_saturation_fraction", "ticks with a motor at its torque limit", "<=",
                   limits.torque_saturation_fraction, "%", 100.0),
+        Threshold("mujoco_warnings", "MuJoCo warnings (a diverged step, a full buffer)", "==", 0),
     )
 
 
@@ -77,6 +78,7 @@ def grasp_thresholds(limits: GraspLimits, weight_N: float) -> tuple[Threshold, .
         Threshold("lift_height_m", "lowest knife point above the board after the lift", ">=", limits.min_lift_m, "mm", 1e3),
         Threshold("hold_drift_m", "drift in the hold", "<", limits.hold_drift_m, "mm", 1e3),
         Threshold("hold_drift_deg", "rotation in the hold", "<", limits.hold_drift_deg, "°"),
+        Threshold("phase2_mujoco_warnings", "MuJoCo warnings in phase 2", "==", 0),
     ]
     if limits.power_grasp:
         rows.insert(2, Threshold("grasp_type", "grasp at the end of phase 5", "==", "power"))

@@ -7,6 +7,10 @@ the knife's own body axes (taken each tick). After the pulse the controllers kee
 pose relative to the palm and still touches the hand. Per direction the magnitude is found by
 bisection on [0, max], every trial from a fresh restore of the held state (simulation by
 mj_getState/mj_setState with mjSTATE_INTEGRATION, and the controllers). Trials are not logged.
+
+A trial whose simulation diverges (MuJoCo warns of a bad acceleration and resets its data: a
+1 N m pulse about the handle spins the 50 g paring knife at ~10⁵ rad/s²) is not survived, and
+is reported in ``disturbance_unstable_trials``: its outcome is MuJoCo's reset, not physics.
 """
 
 from __future__ import annotations
@@ -15,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
+
+from knifegrip.sim.scene import warning_count
 
 DIRECTIONS = ("+x_N", "-x_N", "+y_N", "-y_N", "+z_N", "-z_N",
               "+rx_Nm", "-rx_Nm", "+ry_Nm", "-ry_Nm", "+rz_Nm", "-rz_Nm")
@@ -47,9 +53,13 @@ def _wrench(direction: str, magnitude: float, knife_rot: np.ndarray) -> np.ndarr
 
 
 def survives(ep, snap: tuple, direction: str, magnitude: float, settings: DisturbanceSettings) -> dict:
-    """One trial from the held state `snap`: does the knife come back after the pulse?"""
+    """One trial from the held state `snap`: does the knife come back after the pulse?
+    ``unstable``: the simulation diverged during the trial (then not ``ok``)."""
     s = settings
     ep.restore(snap)
+    # MuJoCo's reset on divergence clears the warning counters before counting its own, and
+    # sends the time back to 0: either change tells a diverged trial
+    warned, t0 = warning_count(ep.data), float(ep.data.time)
     n0, observer = ep.log.n, ep.observer
     ep.observer = None
     body = ep.scene.knife_body_id
@@ -66,33 +76,44 @@ def survives(ep, snap: tuple, direction: str, magnitude: float, settings: Distur
     moved = float(np.linalg.norm(p - ref_p))
     turned = float(np.degrees(np.linalg.norm(Rotation.from_matrix(R @ ref_R.T).as_rotvec())))
     touching = bool(ep.reading.tactile_normal_force.sum() > 0.0)
+    unstable = warning_count(ep.data) != warned or float(ep.data.time) < t0
     ep.log.n, ep.observer = n0, observer
     ep.restore(snap)
-    return {"ok": touching and moved <= s.tol_m and turned <= s.tol_deg, "moved_m": moved, "turned_deg": turned}
+    ok = not unstable and touching and moved <= s.tol_m and turned <= s.tol_deg
+    return {"ok": ok, "moved_m": moved, "turned_deg": turned, "unstable": unstable}
 
 
 def disturbance_limits(ep, settings: DisturbanceSettings = DisturbanceSettings()) -> dict:
     """Per direction the largest magnitude survived (bisection), with the search's resolution.
-    A direction whose upper end is survived reports that end (a lower bound)."""
+    A direction whose upper end is survived reports that end (a lower bound); the trials whose
+    simulation diverged are listed (direction, magnitude)."""
     s = settings
     snap = ep.snapshot()
     limits: dict[str, float] = {}
     capped: list[str] = []
+    unstable: list[list] = []
+
+    def trial(d: str, magnitude: float) -> bool:
+        out = survives(ep, snap, d, magnitude, s)
+        if out["unstable"]:
+            unstable.append([d, magnitude])
+        return out["ok"]
+
     for d in DIRECTIONS:
         hi = s.max_force if d.endswith("_N") else s.max_torque
-        if survives(ep, snap, d, hi, s)["ok"]:
+        if trial(d, hi):
             limits[d] = hi
             capped.append(d)
             continue
         lo = 0.0
         for _ in range(s.steps):
             mid = 0.5 * (lo + hi)
-            if survives(ep, snap, d, mid, s)["ok"]:
+            if trial(d, mid):
                 lo = mid
             else:
                 hi = mid
         limits[d] = lo
-    return {"disturbance_limits": limits, "disturbance_capped": capped,
+    return {"disturbance_limits": limits, "disturbance_capped": capped, "disturbance_unstable_trials": unstable,
             "disturbance_resolution": {"N": s.max_force / 2**s.steps, "Nm": s.max_torque / 2**s.steps},
             "disturbance_settings": {"pulse_s": s.pulse, "recover_s": s.recover, "tol_m": s.tol_m,
                                      "tol_deg": s.tol_deg}}

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from knifegrip.sim.scene import warning_count
+
 
 CONTACT_N = 0.01
 """A hand link touches the knife when its normal force exceeds this [N]."""
@@ -131,6 +133,10 @@ def grasp_metrics(ep, board_ref) -> dict:
                                                  DIGITS} | ({"palm"} if any(
                                                      "palm" in n for n in links_touching(ep, log.n - 1)) else set()))
         out["saturated_fraction"] = float(np.mean(log.saturated[: log.n]))
+    now = warning_count(ep.data)
+    # below phase 1's count only if MuJoCo reset the data on a diverged step (counters cleared)
+    out["phase2_mujoco_warnings"] = now - ep.warnings_at_start if now >= ep.warnings_at_start else now
+    out["phase2_warned_in"] = ep.first_warned_phase
     return out
 
 

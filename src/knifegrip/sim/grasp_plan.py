@@ -98,8 +98,9 @@ class GraspPlan:
     behind_heel: float
     """Where ℓ crosses the handle, behind the heel [m]."""
     grasp: Placement
-    pregrasp: Placement
-    above: Placement
+    pregrasp: Placement | None
+    """The approach postures (None from `plan_grasp(approach=False)` until `with_approach`)."""
+    above: Placement | None
     geometry: PivotGeometry
     palm_rotation: np.ndarray
     """Requested palm orientation at the pinch (world)."""
@@ -215,7 +216,7 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
                line_in_palm: np.ndarray = LINE_IN_PALM, point_in_palm: np.ndarray = POINT_IN_PALM,
                posture: np.ndarray = NOMINAL_FINGERS, candidates: tuple[float, ...] = BEHIND_HEEL_CANDIDATES,
                max_palm_gap: float | None = None, align_line: bool = False,
-               cradle: tuple[float, float] | None = None) -> GraspPlan:
+               cradle: tuple[float, float] | None = None, approach: bool = True) -> GraspPlan:
     """Search the pinch for a knife lying at (knife_pos, knife_rot); see the module docstring.
 
     The keywords choose the pinch family (defaults: the current one): ℓ's and the knife's
@@ -225,7 +226,9 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
     `align_line` requests the palm orientation from each candidate's own ℓ (`palm_rotation_for`'s
     `line_in_knife`) rather than from the knife's y axis. `cradle` = (d_spine, d_edge) [rad] plans
     `cradle_pinch`es instead of `level_pinch`es, the board clearance relaxed to
-    `CRADLE_BOARD_CLEARANCE`.
+    `CRADLE_BOARD_CLEARANCE`. `approach=False` leaves the pre-grasp and above-grasp postures
+    out (two of a plan's three posture solves; `with_approach` adds them): a candidate is then
+    taken without knowing whether its approach converges.
 
     Raises:
         GraspPlanError: no candidate passes, with the best candidate's failure.
@@ -259,32 +262,58 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
         if problem:
             failures.append(f"{where}: {problem}")
             continue
-        pregrasp = _solve_offset(solver, targets, lambda p, n, s: p - s * BACKOFF * n, palm_rot, grasp)
-        back = tuple((p - BACKOFF * n, n) for p, n in targets)
-        above = _solve_offset(solver, back, lambda p, n, s: p + np.array([0.0, 0.0, s * LIFT]), palm_rot, pregrasp)
-        if not (pregrasp.converged and above.converged):
+        plan = GraspPlan(pinch=pinch, thumb_on_spine=on_spine, behind_heel=behind, grasp=grasp,
+                         pregrasp=None, above=None, geometry=geometry, palm_rotation=palm_rot)
+        if not approach:
+            return plan
+        postures = _approach(solver, targets, palm_rot, grasp)
+        if postures is None:
             failures.append(f"{where}: the approach postures do not converge")
             continue
-        return GraspPlan(pinch=pinch, thumb_on_spine=on_spine, behind_heel=behind, grasp=grasp,
-                         pregrasp=pregrasp, above=above, geometry=geometry, palm_rotation=palm_rot)
+        return replace(plan, pregrasp=postures[0], above=postures[1])
     raise GraspPlanError("no pinch passes the kinematic checks: " + "; ".join(failures) + ".")
+
+
+def with_approach(scene: Scene, plan: GraspPlan, knife_pos: np.ndarray, knife_rot: np.ndarray,
+                  home_qpos: np.ndarray) -> GraspPlan:
+    """`plan` (from `plan_grasp(approach=False)` for the knife at (knife_pos, knife_rot)) with its
+    pre-grasp and above-grasp postures, the ones `plan_grasp` would have solved.
+
+    Raises:
+        GraspPlanError: they do not converge.
+    """
+    p = plan.pinch
+    targets = tuple((knife_pos + knife_rot @ x, knife_rot @ n) for x, n in ((p.p1, p.n1), (p.p2, p.n2)))
+    postures = _approach(PlacementSolver(scene.model, home_qpos), targets, plan.palm_rotation, plan.grasp)
+    if postures is None:
+        raise GraspPlanError(f"ℓ {1000 * plan.behind_heel:.0f} mm behind the heel: the approach postures do not converge")
+    return replace(plan, pregrasp=postures[0], above=postures[1])
+
+
+def _approach(solver: PlacementSolver, targets, palm_rot: np.ndarray, grasp: Placement) -> tuple[Placement, Placement] | None:
+    """The pre-grasp (fingertips `BACKOFF` out along the normals) and above-grasp (`LIFT` higher)
+    postures from the pinch posture `grasp`; None if either does not converge."""
+    pregrasp = _solve_offset(solver, targets, lambda p, n, s: p - s * BACKOFF * n, palm_rot, grasp)
+    back = tuple((p - BACKOFF * n, n) for p, n in targets)
+    above = _solve_offset(solver, back, lambda p, n, s: p + np.array([0.0, 0.0, s * LIFT]), palm_rot, pregrasp)
+    return (pregrasp, above) if pregrasp.converged and above.converged else None
 
 
 def plan_grasp_in_families(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_qpos: np.ndarray,
                            arm_start: np.ndarray, families: tuple[str, ...] = ("palm", "fingers"), *,
                            behind_heel_fraction: float | None = None, options: dict | None = None,
-                           cradle: tuple[float, float] | None = None) -> GraspPlan:
+                           cradle: tuple[float, float] | None = None, approach: bool = True) -> GraspPlan:
     """`plan_grasp` in each family of `families` in turn (`PINCH_FAMILIES`); the first that
     plans is taken. "palm" first: its pivot ends where phase 2 wraps a power grasp; "fingers"
     fits handles that "palm" cannot (random knives: 11 of 24 had no "palm" pinch). Explicit
     `plan_grasp` keywords (`options`) are one family of their own, "custom", tried alone.
-    `cradle` is passed to every family's `plan_grasp`.
+    `cradle` and `approach` are passed to every family's `plan_grasp`.
 
     Raises:
         GraspPlanError: no family plans, with each family's failures.
     """
     tries = {"custom": options} if options is not None else {name: PINCH_FAMILIES[name] for name in families}
-    extra = {} if cradle is None else {"cradle": cradle}
+    extra = {"approach": approach} | ({} if cradle is None else {"cradle": cradle})
     failures = []
     for name, keywords in tries.items():
         try:
@@ -352,4 +381,4 @@ def placement_qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) ->
 
 
 __all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "plan_grasp", "plan_grasp_in_families", "palm_rotation_for",
-           "level_pinch", "cradle_pinch", "placement_qpos"]
+           "level_pinch", "cradle_pinch", "placement_qpos", "with_approach"]

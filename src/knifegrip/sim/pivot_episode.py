@@ -43,10 +43,10 @@ from knifegrip.planning.pivot_point import choose_pivot_point
 from knifegrip.planning.pivot_path import PivotPath, plan_pivot
 from knifegrip.planning.timing import quintic_profile
 from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, plan_grasp_in_families
+from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, plan_grasp_in_families, with_approach
 from knifegrip.sim.pinch_strength import PinchStrength, pinch_strength
 from knifegrip.sim.placement import Placement, cap_point
-from knifegrip.sim.scene import Scene
+from knifegrip.sim.scene import Scene, warning_count
 from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
 from knifegrip.sim.truth import ContactTruth
 from knifegrip.sim.wiring import Wiring, wire
@@ -280,8 +280,9 @@ def _attemptable(window: SqueezeWindow) -> bool:
 
 def _plan_pinch(scene: Scene, wiring: Wiring, params: ContactForceParams, settings: PivotSettings,
                 k_pos: np.ndarray, k_rot: np.ndarray, home_qpos: np.ndarray, arm_q: np.ndarray,
-                cradle: tuple[float, float] | None = None) -> _PinchPlan:
-    """The pinch, its pivot path and squeeze window for a knife seen at (k_pos, k_rot).
+                cradle: tuple[float, float] | None = None, approach: bool = True) -> _PinchPlan:
+    """The pinch, its pivot path and squeeze window for a knife seen at (k_pos, k_rot)
+    (`approach=False`: without the approach postures, `plan_grasp`).
 
     Raises:
         GraspPlanError: no pinch passes the planner's kinematic checks.
@@ -291,7 +292,8 @@ def _plan_pinch(scene: Scene, wiring: Wiring, params: ContactForceParams, settin
     plan = plan_grasp_in_families(
         scene, k_pos, k_rot, home_qpos, arm_q, settings.pinch_families,
         behind_heel_fraction=settings.behind_heel_fraction,
-        options=None if settings.plan_options is None else dict(settings.plan_options), cradle=cradle)
+        options=None if settings.plan_options is None else dict(settings.plan_options), cradle=cradle,
+        approach=approach)
     # Drive the pivot a little past the first touch so the handle seats on the hand.
     psi = plan.geometry.psi + np.radians(settings.psi_overshoot_deg)
     n1_k, n2_k = plan.pinch.n1, plan.pinch.n2
@@ -318,21 +320,27 @@ def _cradle_fallback(scene: Scene, wiring: Wiring, params: ContactForceParams, s
     when no cradle pinch plans one (or the handle is a box: its pairs are already antipodal).
 
     The width is F_max / F_min: the squeeze, their geometric mean, then has the same ratio to
-    spare on both sides."""
+    spare on both sides. The pairs are planned without their approach postures (a refused run
+    spent 2/3 of its 28 s solving them); those of the best pair are solved last, and a pair whose
+    approach does not converge gives way to the next best."""
     if scene.config.knife.handle.shape == "box":
         return None
     found: list[_PinchPlan] = []
     for spine, edge in CRADLE_LOWERING_DEG:
         try:
             candidate = _plan_pinch(scene, wiring, params, settings, k_pos, k_rot, home_qpos, arm_q,
-                                    cradle=(np.radians(spine), np.radians(edge)))
+                                    cradle=(np.radians(spine), np.radians(edge)), approach=False)
         except GraspPlanError:
             continue
         if _attemptable(candidate.window):
             found.append(candidate)
-    if not found:
-        return None
-    return max(found, key=lambda c: (c.plan.family == "palm", c.window.f_max / c.window.f_min))
+    # sorted() is stable: among equal widths the first pair, as max() would take
+    for candidate in sorted(found, key=lambda c: (c.plan.family == "palm", c.window.f_max / c.window.f_min), reverse=True):
+        try:
+            return replace(candidate, plan=with_approach(scene, candidate.plan, k_pos, k_rot, home_qpos))
+        except GraspPlanError:
+            continue
+    return None
 
 
 def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
@@ -629,7 +637,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
     if plan is not None and pre_pivot_ref is not None:
         i0, i1 = int(round(timing.settle / dt)), int(round(phases[PHASES.index("pivot")].t_start / dt))
         knife_motion = _max_probe_motion(log, probes, mp.com, i0, i1)
-    warnings = int(sum(w.number for w in data.warning))
+    warnings = warning_count(data)
     return PivotRun(
         success=not failure, reason=failure, phases=phases, log=log, plan=plan, path=path,
         squeeze=float(squeeze), squeeze_window=tuple(float(v) for v in window),

@@ -59,7 +59,7 @@ from knifegrip.sim.paper_route import reorient_and_enclose, try_release
 from knifegrip.sim.pinch_strength import pinch_strength
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
 from knifegrip.sim.poses import TurnAbout, rotation_deg, still
-from knifegrip.sim.scene import Scene
+from knifegrip.sim.scene import Scene, warning_count
 from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
 
 PHASES2 = ("wrap", "cage", "release", "reorient", "enclose", "tighten", "palm_seat", "rewrap", "lift", "present",
@@ -347,6 +347,10 @@ class GraspEpisode:
         self.plan = pivot.plan
         self.sensors, self.robot = self.wiring.sensors, self.wiring.robot
         self.tick_offset = pivot.log.n
+        self.warnings_at_start = warning_count(self.data)
+        """MuJoCo's warnings when phase 2 took over the simulation (phase 1's)."""
+        self.first_warned_phase: str | None = None
+        """The first phase of phase 2 at whose end MuJoCo had warned (None: none has)."""
         spec = scene.config.knife
         self.point_k = pivot.extra.get("point_k", point_p0(spec))  # the point phase 1 pivoted about
         self.probes = np.array([self.point_k, handle_end(spec)])
@@ -589,15 +593,15 @@ class GraspEpisode:
         self.phases.append(rec)
         while True:
             note = done()
-            if note is not None:
-                rec.t_end, rec.reason = float(self.data.time), note
-                return True
-            problem = check()
-            if not problem and self.data.time - t0 > timeout:
+            problem = "" if note is not None else check()
+            if note is None and not problem and self.data.time - t0 > timeout:
                 problem = f"{name} did not complete within {timeout:.1f} s"
-            if problem:
-                rec.t_end, rec.success, rec.reason = float(self.data.time), False, problem
-                return False
+            if note is not None or problem:
+                rec.t_end = float(self.data.time)
+                rec.success, rec.reason = not problem, note if note is not None else problem
+                if self.first_warned_phase is None and warning_count(self.data) != self.warnings_at_start:
+                    self.first_warned_phase = name
+                return rec.success
             self.tick(name, target(float(self.data.time)))
 
     # -- state save / restore (simulation and controllers) ------------------------------------

@@ -322,6 +322,12 @@ def compile_scene(config: SceneConfig) -> Scene:
     )
 
 
+def warning_count(data: mujoco.MjData) -> int:
+    """How many warnings MuJoCo has raised on `data` (an unstable step, a full contact buffer...).
+    MuJoCo's reset on a diverged step clears the counters before counting its own warning."""
+    return int(sum(w.number for w in data.warning))
+
+
 __all__ = [
     "CAMERAS",
     "BoardGeometry",
@@ -332,4 +338,5 @@ __all__ = [
     "build_scene_spec",
     "compile_scene",
     "knife_placement",
+    "warning_count",
 ]

@@ -14,7 +14,7 @@ import numpy as np
 
 from knifegrip.control.joint_hold import JointHold
 from knifegrip.geometry import handle_end, point_p0
-from knifegrip.sim.scene import FT_SITE, Scene
+from knifegrip.sim.scene import FT_SITE, Scene, warning_count
 from knifegrip.sim.wiring import Wiring
 
 
@@ -76,5 +76,5 @@ def hold_and_settle(
         knife_rotation_deg=float(np.degrees(np.arccos(cos))),
         ft_force_world=ft_sum / tail,
         max_arm_torque_fraction=worst,
-        warnings=int(sum(w.number for w in data.warning)),
+        warnings=warning_count(data),
     )
