@@ -6,7 +6,8 @@ A CASE is ``knife:mu`` (e.g. ``chef:2``); without any, the issue's nine cases. `
 a scenario field by its dotted key for every case (``--set pivot.pinch_family=palm``). Each runs the whole
 episode of `knifegrip run --knife K --mu M` (all phases, the disturbance test, no files written) on
 two workers and prints one markdown table of issue 4's metrics, with the disturbance limits below
-their targets (m‖g‖ for forces, m‖g‖ × 0.05 m for torques) named in the last column.
+their targets (the scenario's `limits`: m‖g‖ for forces, m‖g‖ × 0.05 m for torques), the disturbance
+trials whose simulation diverged and any MuJoCo warning of phase 2 named in the last column.
 """
 
 from __future__ import annotations
@@ -20,7 +21,6 @@ from knifegrip.scenario import parse_assignment
 CASES = ("chef:1", "santoku:1", "paring:1", "utility:1", "bread:1", "cleaver:1", "nakiri:1", "chef:0.5", "chef:2")
 FORCES = ("+x_N", "-x_N", "+y_N", "-y_N", "+z_N", "-z_N")
 TORQUES = ("+rx_Nm", "-rx_Nm", "+ry_Nm", "-ry_Nm", "+rz_Nm", "-rz_Nm")
-TORQUE_ARM_M = 0.05
 
 
 def one(case: str, changes: dict | None = None) -> dict:
@@ -38,11 +38,17 @@ def _mm_deg(m: dict, prefix: str) -> str:
 
 
 def row(case: str, report: dict) -> str:
+    from knifegrip.report.grasp_report import knife_weight  # noqa: PLC0415
+    from knifegrip.report.thresholds import grasp_limits_of  # noqa: PLC0415
+
     m, p2 = report["metrics"], report.get("phase2") or {}
-    weight = report["knife"]["mass_kg"] * 9.81
+    force_goal, torque_goal = grasp_limits_of(report).disturbance_targets(knife_weight(report))
     limits = m.get("disturbance_limits") or {}
-    below = [k for k in FORCES if limits.get(k) is not None and limits[k] < weight]
-    below += [k for k in TORQUES if limits.get(k) is not None and limits[k] < weight * TORQUE_ARM_M]
+    below = [k for k in FORCES if limits.get(k) is not None and limits[k] < force_goal]
+    below += [k for k in TORQUES if limits.get(k) is not None and limits[k] < torque_goal]
+    below += [f"diverged: {d} {v:g}" for d, v in p2.get("disturbance_unstable_trials") or []]
+    if p2.get("phase2_mujoco_warnings"):
+        below.append(f"{p2['phase2_mujoco_warnings']} MuJoCo warnings")
 
     def num(key: str, scale: float = 1.0, fmt: str = ".0f") -> str:
         v = m.get(key)
@@ -71,7 +77,7 @@ def main(argv: list[str]) -> None:
     cases = args.cases or list(CASES)
     print("| case | ok | grasp | links at end of phase 5 | wrap · release · tighten mm / ° | phase-2 motion mm / ° "
           "| lift mm | pose err ° | hold drift mm / ° | +x −x +y −y +z −z [N] | +rx −rx +ry −ry +rz −rz [N m] "
-          "| below target |")
+          "| below target · diverged trials |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     with ProcessPoolExecutor(args.workers) as pool:
         for case, report in zip(cases, pool.map(one, cases, [changes] * len(cases))):

@@ -43,6 +43,20 @@ def test_plan_meets_the_contact_equations_and_the_phase_two_checks(yaw):
     assert set(plan.geometry.reach_margin) == {"mf", "rf", "lf"}
 
 
+def test_a_deferred_approach_is_the_approach_the_full_plan_solves():
+    from knifegrip.sim.grasp_plan import with_approach
+
+    scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
+    data = scene.make_data()
+    pose = (data.xpos[scene.knife_body_id].copy(), data.xmat[scene.knife_body_id].reshape(3, 3).copy())
+    args = (scene, *pose, data.qpos.copy(), np.array(scene.config.arm_home))
+    full, bare = plan_grasp(*args), plan_grasp(*args, approach=False)
+    assert bare.pregrasp is None and bare.above is None and bare.behind_heel == full.behind_heel
+    later = with_approach(scene, bare, *pose, data.qpos.copy())
+    for a, b in ((later.pregrasp, full.pregrasp), (later.above, full.above)):
+        assert np.array_equal(a.q, b.q) and np.array_equal(a.cap_angles, b.cap_angles)
+
+
 def test_approach_postures_are_found_where_one_jump_from_the_pinch_fails():
     # Sweep run 134 (nakiri at yaw 20°): a 12 mm back-off from the pinch posture in one jump
     # lands on a joint bound for two of the three ℓ candidates; continuation reaches it.
