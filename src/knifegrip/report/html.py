@@ -73,7 +73,7 @@ def _metric_rows(report: dict) -> list[dict[str, Any]]:
         text = th.op in ("is", "==") or value is None
         shown = _text(value) if text else f"{_number(value * th.scale)} {th.unit}".rstrip()
         rows.append({"label": th.label, "key": th.key, "value": shown, "limit": th.limit_text(),
-                     "verdict": "pass" if th.passes(value) else "fail"})
+                     "verdict": ("pass" if th.passes(value) else "fail") if th.judged else "reported"})
         checked.add(th.key)
     checked.add("disturbance_limits")
     for key, value in metrics.items():

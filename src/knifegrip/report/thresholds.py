@@ -26,6 +26,8 @@ class Threshold:
     unit: str = ""
     scale: float = 1.0
     """Display value = SI value x scale."""
+    judged: bool = True
+    """Whether the episode's judge checks it (False: a limit shown for reference, "reported")."""
 
     def passes(self, value: Any) -> bool:
         if self.op == "is":
@@ -58,7 +60,7 @@ def thresholds(limits: PivotLimits) -> tuple[Threshold, ...]:
         Threshold("pivot_angle_error_deg", "pivot angle error at the end", "<=", limits.pivot_angle_error_deg, "°"),
         Threshold("handle_palm_contact", "handle touches the hand at the end", "is", True),
         Threshold("torque_saturation_fraction", "ticks with a motor at its torque limit", "<=",
-                  limits.torque_saturation_fraction, "%", 100.0),
+                  limits.torque_saturation_fraction, "%", 100.0, judged=False),
         Threshold("mujoco_warnings", "MuJoCo warnings (a diverged step, a full buffer)", "==", 0),
     )
 
