@@ -92,3 +92,18 @@ def test_the_report_page_judges_what_phase_2_ran():
     assert verdicts["grasp_type"] == "pass" and verdicts["lift_height_m"] == "pass"
     assert verdicts["disturbance_limits.+z_N"] == "fail" and verdicts["disturbance_limits.-z_N"] == "pass"
     assert "hold_drift_m" not in verdicts or verdicts["hold_drift_m"] == ""  # the hold did not run: not judged
+
+
+def test_the_console_summary_marks_a_warned_run_on_its_warning_rows():
+    from rich.console import Console
+
+    from knifegrip.report.summary import summary
+
+    report = {"success": False, "reason": "MuJoCo raised 1 warning in phase 2", "phases": [],
+              "metrics": {"mujoco_warnings": 0, **GOOD, "phase2_mujoco_warnings": 1},
+              "knife": {"mass_kg": WEIGHT / 9.81}, "timing": {"sim_s": 1.0, "wall_s": 1.0}}
+    console = Console(width=200, record=True)
+    console.print(summary(report, None))
+    rows = {line.split("  ")[0]: line for line in console.export_text().splitlines()}
+    assert rows["MuJoCo warnings"].rstrip().endswith("ok")
+    assert rows["MuJoCo warnings in phase 2"].rstrip().endswith("FAILED")

@@ -202,7 +202,8 @@ PHASE2_STOPS = {"grasp": "grasp", "lift": "hold", "all": "hold"}
 
 
 PHASE2_METRICS = ("grasp_type", "power_grasp_links", "phase2_knife_motion_m", "phase2_knife_motion_deg",
-                  "lift_height_m", "hold_drift_m", "hold_drift_deg", "present_pose_error_deg", "disturbance_limits")
+                  "lift_height_m", "hold_drift_m", "hold_drift_deg", "present_pose_error_deg", "disturbance_limits",
+                  "phase2_mujoco_warnings")
 """Phase-2 results copied from `report["phase2"]` into `report["metrics"]` (the names of issue 4)."""
 
 

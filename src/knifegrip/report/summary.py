@@ -22,11 +22,13 @@ class Headline(NamedTuple):
     scale: float
     unit: str
     limit: str | None = None
-    """Key in the scenario's ``limits`` (the metric must be at most that), `POSITIVE`, or None."""
+    """Key in the scenario's ``limits`` (the metric must be at most that), `POSITIVE`, `NONE`, or None."""
 
 
 POSITIVE = "> 0"
 """The `Headline.limit` of a metric that must be positive."""
+NONE = "= 0"
+"""The `Headline.limit` of a count that must be zero."""
 
 
 HEADLINES = (
@@ -40,6 +42,7 @@ HEADLINES = (
     Headline("squeeze_N", "squeeze", 1.0, "N"),
     Headline("force_rms_error_N", "contact force RMS error", 1.0, "N"),
     Headline("torque_saturation_fraction", "ticks with a motor at its limit", 100.0, "%"),
+    Headline("mujoco_warnings", "MuJoCo warnings", 1.0, "", NONE),
     Headline("settle_knife_motion_m", "knife motion while settling", 1e3, "mm"),
     Headline("ft_static_relative_error", "F/T static error", 100.0, "%"),
 )
@@ -71,6 +74,9 @@ def summary(report: dict, out: Path | None) -> Group:
         limit = limits.get(h.limit) if h.limit else None
         if h.limit == POSITIVE:
             metrics.add_row(h.label, f"{value * h.scale:.2f} {h.unit}", f"> 0 {h.unit}", _mark(value > 0))
+            continue
+        if h.limit == NONE:
+            metrics.add_row(h.label, str(value), "0", _mark(value == 0))
             continue
         if isinstance(value, bool):
             metrics.add_row(h.label, "yes" if value else "no", "", _mark(value) if h.key == "handle_palm_contact" else "")
@@ -116,4 +122,4 @@ def _grasp_rows(table: Table, report: dict) -> None:
                       _mark(torque >= torque_goal))
 
 
-__all__ = ["HEADLINES", "POSITIVE", "Headline", "summary"]
+__all__ = ["HEADLINES", "NONE", "POSITIVE", "Headline", "summary"]
