@@ -51,6 +51,12 @@ def disturbance_minima(limits: dict) -> tuple[float, float]:
     return min(forces), min(torques)
 
 
+def mujoco_warned(count: int, where: str) -> str:
+    """The reason an episode fails when MuJoCo raised `count` warnings in `where` (a phase)."""
+    return (f"MuJoCo raised {count} warning{'s' if count != 1 else ''} in {where} (a diverged step resets the "
+            "simulation): its outcome is not physics")
+
+
 def judge_grasp(phase2: dict, weight_N: float, limits: GraspLimits = GraspLimits()) -> tuple[bool, str, str | None]:
     """(ok, reason, phase at fault) for a phase 2 whose phases completed.
 
@@ -59,8 +65,7 @@ def judge_grasp(phase2: dict, weight_N: float, limits: GraspLimits = GraspLimits
     """
     warned = phase2.get("phase2_mujoco_warnings", 0)
     if warned:
-        return False, (f"MuJoCo raised {warned} warning{'s' if warned != 1 else ''} in phase 2 (a diverged step "
-                       "resets the simulation): its outcome is not physics"), phase2.get("phase2_warned_in")
+        return False, mujoco_warned(warned, "phase 2"), phase2.get("phase2_warned_in")
     moved, turned = phase2.get("phase2_knife_motion_m"), phase2.get("phase2_knife_motion_deg")
     if moved is not None and (moved > limits.phase2_motion_m or turned > limits.phase2_motion_deg):
         return False, (f"the knife moved {1000 * moved:.1f} mm / {turned:.1f}° relative to the board before the "
@@ -87,4 +92,4 @@ def judge_grasp(phase2: dict, weight_N: float, limits: GraspLimits = GraspLimits
     return True, "", None
 
 
-__all__ = ["STANDARD_GRAVITY", "GraspLimits", "disturbance_minima", "judge_grasp", "knife_weight"]
+__all__ = ["STANDARD_GRAVITY", "GraspLimits", "disturbance_minima", "judge_grasp", "knife_weight", "mujoco_warned"]

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from knifegrip.report.grasp_report import mujoco_warned
 from knifegrip.sim.episode_log import EpisodeLog
 from knifegrip.sim.pivot_episode import PHASES, PivotRun
 
@@ -91,11 +92,6 @@ def pivot_metrics(run: PivotRun) -> dict:
     return metrics
 
 
-def _warned(count: int, where: str) -> str:
-    return (f"MuJoCo raised {count} warning{'s' if count != 1 else ''} in {where} (a diverged step resets the "
-            "simulation): its outcome is not physics")
-
-
 def judge(run: PivotRun, metrics: dict, limits: PivotLimits = PivotLimits()) -> tuple[bool, str]:
     """Whether every invariant held; if not, the first that broke, in one sentence."""
     if not run.success:
@@ -103,7 +99,7 @@ def judge(run: PivotRun, metrics: dict, limits: PivotLimits = PivotLimits()) -> 
     if "tip_slip_max_m" not in metrics:
         return False, "the pivot never started"
     checks = [
-        (metrics["mujoco_warnings"] == 0, _warned(metrics["mujoco_warnings"], "phase 1")),
+        (metrics["mujoco_warnings"] == 0, mujoco_warned(metrics["mujoco_warnings"], "phase 1")),
         (metrics["knife_motion_before_pivot_m"] <= limits.knife_motion_before_pivot_m,
          f"the knife moved {1000 * metrics['knife_motion_before_pivot_m']:.2f} mm before the pivot (limit {1000 * limits.knife_motion_before_pivot_m:.1f} mm)"),
         (metrics["tip_slip_max_m"] <= limits.tip_slip_m,

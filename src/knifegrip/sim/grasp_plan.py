@@ -248,7 +248,7 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
             pinch = cradle_pinch(spec, knife_rot, height, behind, on_spine, cradle)
         if align_line:
             palm_rot, _ = palm_rotation_for(knife_rot, line_in_palm, point_in_palm, pinch.p2 - pinch.p1)
-        targets = tuple((knife_pos + knife_rot @ p, knife_rot @ n) for p, n in ((pinch.p1, pinch.n1), (pinch.p2, pinch.n2)))
+        targets = _world_targets(pinch, knife_pos, knife_rot)
         grasp = solver.solve(targets, palm_rot, arm_start, posture=posture)
         where = f"ℓ {1000 * behind:.0f} mm behind the heel"
         if not grasp.converged:
@@ -282,12 +282,16 @@ def with_approach(scene: Scene, plan: GraspPlan, knife_pos: np.ndarray, knife_ro
     Raises:
         GraspPlanError: they do not converge.
     """
-    p = plan.pinch
-    targets = tuple((knife_pos + knife_rot @ x, knife_rot @ n) for x, n in ((p.p1, p.n1), (p.p2, p.n2)))
+    targets = _world_targets(plan.pinch, knife_pos, knife_rot)
     postures = _approach(PlacementSolver(scene.model, home_qpos), targets, plan.palm_rotation, plan.grasp)
     if postures is None:
         raise GraspPlanError(f"ℓ {1000 * plan.behind_heel:.0f} mm behind the heel: the approach postures do not converge")
     return replace(plan, pregrasp=postures[0], above=postures[1])
+
+
+def _world_targets(pinch: Pinch, knife_pos: np.ndarray, knife_rot: np.ndarray) -> tuple:
+    """((p1, n1), (p2, n2)) of `pinch` in the world, for the knife at (knife_pos, knife_rot)."""
+    return tuple((knife_pos + knife_rot @ p, knife_rot @ n) for p, n in ((pinch.p1, pinch.n1), (pinch.p2, pinch.n2)))
 
 
 def _approach(solver: PlacementSolver, targets, palm_rot: np.ndarray, grasp: Placement) -> tuple[Placement, Placement] | None:
