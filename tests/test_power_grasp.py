@@ -261,3 +261,32 @@ def test_the_lift_squeeze_keeps_the_friction_of_mu_one_up_to_the_thumbs_strength
     assert pge._lift_squeeze(ep, s) == s.lift_squeeze  # never below the mu = 1 squeeze
     from dataclasses import replace
     assert pge._lift_squeeze(ep, replace(s, lift_friction_ref=None)) == s.lift_squeeze
+
+
+
+def test_the_hold_stiffens_the_wrap_about_its_posture_without_changing_its_press(chef_phase2):
+    """From the hold on, fingers 3-5's pressed joints hold their posture with the stiffness
+    `GraspSettings.hold_stiffness`; stiffening (here once more, to 50 N m/rad) keeps every torque
+    at the posture it is made in and gives the joints that slope about it."""
+    from dataclasses import replace
+
+    ep = chef_phase2[1].episode
+    pinch, snap = ep.pinch, ep.snapshot()
+    held = np.flatnonzero(pinch._hold_kp == GraspSettings().hold_stiffness)
+    assert held.size >= 5  # J3 and J2 of the middle, ring and little fingers at least
+    command, q = ep.pinch_command(ep.palm_target), ep.reading.hand_q.copy()
+
+    def torques(q):
+        return pinch.joint_torques(replace(ep.reading, hand_q=q), command, robot_updated=True)
+
+    torques(q)  # at this reading's time: the integrators do not move in the calls below
+    before = torques(q)
+    pinch.stiffen_held(held, 50.0, q)
+    assert np.allclose(torques(q), before, rtol=1e-12, atol=1e-12)
+    opened = q.copy()
+    opened[held] -= 0.01
+    rise = torques(opened) - torques(q)
+    assert np.allclose(rise[held], 50.0 * 0.01, rtol=1e-9)
+    others = np.setdiff1d(np.arange(q.size), held)
+    assert np.allclose(rise[others], 0.0, atol=1e-12)
+    ep.restore(snap)

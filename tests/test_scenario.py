@@ -98,6 +98,7 @@ def test_changed_fields_reach_the_simulations_settings() -> None:
         ({"grasp": {"lift_squeeze_N": 0.0}}, "grasp.lift_squeeze_N"),
         ({"grasp": {"lift_wrap_torque_Nm": 3.0}}, "grasp.lift_wrap_torque_Nm"),
         ({"grasp": {"power_route": "yes"}}, "grasp.power_route"),
+        ({"grasp": {"hold_stiffness_Nm_per_rad": 0.0}}, "grasp.hold_stiffness_Nm_per_rad"),
     ],
 )
 def test_errors_name_the_dotted_key(changes, key: str) -> None:

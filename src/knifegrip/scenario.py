@@ -205,6 +205,9 @@ class GraspScenario(_Section):
     present_duration: Seconds = _GRASP.present_duration
     hold: Seconds = _GRASP.hold
     """Stillness in the cutting-ready pose before the hold drift is measured [s]."""
+    hold_stiffness_Nm_per_rad: Annotated[float, Field(gt=0, le=100)] = _GRASP.hold_stiffness
+    """Stiffness the pressed joints of fingers 3-5 hold their posture with from the hold on
+    [N m/rad] (2: the wrap's own)."""
 
     def to_settings(self) -> GraspSettings:
         return replace(_GRASP, wrap=replace(_GRASP.wrap, speed=self.wrap_speed), wrap_squeeze=self.wrap_squeeze_N,
@@ -213,7 +216,8 @@ class GraspScenario(_Section):
                        tighten_wrap_torque=self.tighten_wrap_torque_Nm,
                        lift_squeeze=self.lift_squeeze_N, lift_wrap_torque=self.lift_wrap_torque_Nm,
                        lift_height=self.lift_height_m, lift_duration=self.lift_duration,
-                       present_duration=self.present_duration, hold=self.hold)
+                       present_duration=self.present_duration, hold=self.hold,
+                       hold_stiffness=self.hold_stiffness_Nm_per_rad)
 
 
 class LimitsScenario(_Section):

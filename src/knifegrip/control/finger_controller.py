@@ -142,6 +142,14 @@ class PinchController:
         self._private = (robot.model._address, d._address, d.xpos, d.xmat, d.qvel, d.qfrc_bias)
         self.last_thumb_force = 0.0
 
+    def stiffen_held(self, columns: np.ndarray, kp: float, q: np.ndarray) -> None:
+        """Hold the held joints `columns` with stiffness kp [N m/rad] about the posture q, pressing
+        there as they do now: each reference moves so that kp (ref - q) keeps its value."""
+        for c in np.asarray(columns, dtype=int):
+            press = self._hold_kp[c] * (self.hold_ref[c] - q[c])
+            self._hold_kp[c] = kp
+            self.hold_ref[c] = q[c] + press / kp
+
     def reset_integrators(self) -> None:
         self._state[:] = 0.0
         self._last_time = None

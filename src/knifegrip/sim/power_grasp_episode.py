@@ -131,6 +131,9 @@ class GraspSettings:
     proximal link lets go two thirds into the turn and the blade swings 4-5 deg about knife z);
     at 10 s it arrives with 6.7 deg."""
     hold: float = 2.0
+    hold_stiffness: float = 15.0
+    """[N m/rad] From the hold on, the pressed joints of fingers 3-5 hold their posture with this
+    stiffness, pressing there as before (`GraspEpisode.stiffen`; 2 is the wrap's own)."""
     drop_m: float = 0.01
     drop_deg: float = 10.0
     """Knife motion relative to the palm that counts as lost (release, lift, present, hold)."""
@@ -409,7 +412,8 @@ class GraspEpisode:
         """The simulation state of the last tick, ctrl set, before its mj_step (for `snapshot`)."""
         mujoco.mj_getState(self.model, self.data, self._pre_step, self._spec)
         self.joint_ref = reading.hand_q.copy()
-        self.joint_gains = (2.0, 0.05)
+        self.joint_kp, self.joint_kd = np.full(len(self.joint_ref), 2.0), 0.05
+        """The joints mode's PD gains, the pinch controller's hold gains (`stiffen` raises both)."""
         self._packed_command: tuple = ((), np.zeros((len(_CARRIED), 3)))
         self._carry, self._drift = jit.compiled(_carried), jit.compiled(_drift)
         self._tip, self._end_tick, self._gap = jit.compiled(_tip), jit.compiled(_end_tick), jit.compiled(_board_gap)
@@ -529,8 +533,8 @@ class GraspEpisode:
         if self.hand_mode == "pinch":
             return self.pinch.joint_torques(reading, self.pinch_command(target), robot_updated=True)
         lay = self.robot.layout
-        kp, kd = self.joint_gains
-        tau = self.robot.bias()[lay.index.hand_dof] + kp * (self.joint_ref - reading.hand_q) - kd * reading.hand_qd
+        tau = (self.robot.bias()[lay.index.hand_dof] + self.joint_kp * (self.joint_ref - reading.hand_q)
+               - self.joint_kd * reading.hand_qd)
         w = [self.col["rh_WRJ2"], self.col["rh_WRJ1"]]
         tau[w] += 28.0 * (self.joint_ref[w] - reading.hand_q[w]) - 0.45 * reading.hand_qd[w]
         return tau
@@ -555,6 +559,16 @@ class GraspEpisode:
         for c, v in refs.items():
             self.pinch.hold_ref[c] = v
             self.joint_ref[c] = v
+
+    def stiffen(self, columns, kp: float) -> None:
+        """Hold the joints `columns` with stiffness kp [N m/rad] about their sensed posture now,
+        pressing there as they do (`PinchController.stiffen_held`; the joints mode alike)."""
+        cols = np.array(sorted(columns), dtype=int)
+        q = self.reading.hand_q
+        self.pinch.stiffen_held(cols, kp, q)
+        for c in cols:
+            self.joint_ref[c] = q[c] + self.joint_kp[c] * (self.joint_ref[c] - q[c]) / kp
+            self.joint_kp[c] = kp
 
     # -- one tick --------------------------------------------------------------------------
     def tick(self, phase: str, arm_target) -> None:
@@ -611,7 +625,8 @@ class GraspEpisode:
         and the controllers' and the episode's own state."""
         state = self._pre_step.copy()
         ctrl_state = [_attrs(o) for o in (self.pinch, self.arm)]
-        mine = (self.palm_target, self.hand_mode, self.joint_ref.copy(), self.pinch.hold_ref.copy())
+        mine = (self.palm_target, self.hand_mode, self.joint_ref.copy(), self.pinch.hold_ref.copy(),
+                self.joint_kp.copy())
         return state, ctrl_state, mine
 
     def restore(self, snap: tuple) -> None:
@@ -621,8 +636,9 @@ class GraspEpisode:
         self._pre_step[:] = state
         for o, saved in zip((self.pinch, self.arm), ctrl_state):
             _set_attrs(o, saved)
-        self.palm_target, self.hand_mode, ref, hold = mine
+        self.palm_target, self.hand_mode, ref, hold, kp = mine
         self.joint_ref[:] = ref
+        self.joint_kp[:] = kp
         self.pinch.hold_ref[:] = hold
         self.read()
 
@@ -851,6 +867,7 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
 
     # hold
     t_hold = float(ep.data.time)
+    ep.stiffen(touched, s.hold_stiffness)
     ep.hold_start = ep.knife_in_palm()
     ok = ep.run_phase("hold_present", hold_target, lambda: "held" if ep.data.time >= t_hold + s.hold - 1e-9 else None,
                       s.hold + 0.5, held)
