@@ -290,3 +290,24 @@ def test_the_hold_stiffens_the_wrap_about_its_posture_without_changing_its_press
     others = np.setdiff1d(np.arange(q.size), held)
     assert np.allclose(rise[others], 0.0, atol=1e-12)
     ep.restore(snap)
+
+
+def test_the_chef_at_mu_half_resists_issue_4s_roll_torque_about_its_handle():
+    """Issue 4's hardest target: at μ = 0.5 (the cradle pinch) the held chef comes back from a +rx
+    pulse (roll about the handle) of m‖g‖ × 0.05 m, with the hold's stiffened wrap
+    (`hold_stiffness`); the roll used to get through at 0.082 N m (docs/decisions.md, Session 10)."""
+    from knifegrip.geometry import mass_properties
+    from knifegrip.report.grasp_report import STANDARD_GRAVITY, GraspLimits
+    from knifegrip.sim.disturbance import DisturbanceSettings, survives
+
+    scenario = Scenario(knife="chef", mu=0.5)
+    scene = compile_scene(scenario.scene_config())
+    pivot = run_pivot(scene, scenario.pivot_settings())
+    assert pivot.success, pivot.reason
+    grasp = run_power_grasp(scene, pivot, scenario.grasp.to_settings())
+    assert grasp.success and grasp.grasp_type == "power", grasp.reason
+    weight = mass_properties(scene.config.knife).mass * STANDARD_GRAVITY
+    _, torque = GraspLimits().disturbance_targets(weight)
+    ep = grasp.episode
+    trial = survives(ep, ep.snapshot(), "+rx_Nm", torque, DisturbanceSettings())
+    assert trial["ok"] and not trial["unstable"], trial

@@ -27,7 +27,8 @@
   the world; then the fingers of 3-5 none of whose links touch the handle any more close again
   (the wrap's closer). The grasp is judged at the end of the last of them.
 * lift: the palm rises `lift_height`; present: it turns about the knife's centre of mass until
-  the blade plane is vertical, edge down, spine horizontal; hold_present: `hold` s still.
+  the blade plane is vertical, edge down, spine horizontal; hold_present: `hold` s still, the
+  pressed joints of fingers 3-5 holding their posture stiffly (`hold_stiffness`) from its start.
 
 Every phase has a completion condition and a timeout; one that cannot complete ends the
 episode with its reason. Controllers read `Reading`s only; the log is ground truth.
