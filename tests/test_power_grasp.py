@@ -233,6 +233,8 @@ def test_a_release_that_holds_goes_on_to_reorient_and_is_undone_when_that_moves_
     assert not run.release_attempt["power"]["formed"]
     m = run.metrics  # the undone attempt counts in the phase-2 motion, and it turned the knife most
     assert m["reorient_knife_motion_deg"] > m["release_knife_motion_deg"]
+    # the reading the reorient failed on (past 5 mm or 5°) is in its motion, though no log row holds it
+    assert m["reorient_knife_motion_m"] > 0.005 or m["reorient_knife_motion_deg"] > 5.0
     assert m["phase2_knife_motion_deg"] == max(m[f"{p}_knife_motion_deg"] for p in
                                                ("wrap", "release", "reorient", "enclose", "tighten"))
     # the route carried on from the caged state, pinch kept: the palm and five digits hold it

@@ -16,15 +16,21 @@ def _angle_deg(R: np.ndarray) -> float:
     return float(np.degrees(np.linalg.norm(Rotation.from_matrix(R).as_rotvec())))
 
 
-def _motion_vs_board(log, rows: np.ndarray, probes: np.ndarray) -> tuple[float, float]:
+def _motion_vs_board(log, rows: np.ndarray, probes: np.ndarray, end=None) -> tuple[float, float]:
     """Largest displacement of the probes [m] and rotation [deg] of the knife over `rows`,
-    relative to the first row (the board is fixed in the world)."""
+    relative to the first row (the board is fixed in the world), every row counted; `end`: the
+    sensed (position, rotation) the phase ended on, which no row holds (a row is written before
+    its tick's step, so the reading a phase is judged on at its end is not one of its rows)."""
     if not len(rows):
         return 0.0, 0.0
     i0 = rows[0]
+    pos, rot = log.knife_pos[rows], log.knife_rot[rows]
+    if end is not None:
+        pos, rot = np.concatenate([pos, end[0][None]]), np.concatenate([rot, end[1][None]])
     start = log.knife_pos[i0] + probes @ log.knife_rot[i0].T
-    moved = max(float(np.max(np.linalg.norm(log.knife_pos[i] + probes @ log.knife_rot[i].T - start, axis=1))) for i in rows)
-    turned = max(_angle_deg(log.knife_rot[i] @ log.knife_rot[i0].T) for i in rows[:: max(1, len(rows) // 200)])
+    points = pos[:, None, :] + np.einsum("pj,nij->npi", probes, rot)
+    moved = float(np.max(np.linalg.norm(points - start, axis=2)))
+    turned = float(np.degrees(np.max(Rotation.from_matrix(rot @ log.knife_rot[i0].T).magnitude())))
     return moved, turned
 
 
@@ -88,7 +94,7 @@ def grasp_metrics(ep, board_ref) -> dict:
     # with the hand about its point on purpose: there the point's slip on the board is what counts
     worst_m = worst_deg = 0.0
     for name in ("wrap", "release", "reorient", "enclose", "tighten", "palm_seat", "rewrap"):
-        m, d = _motion_vs_board(log, log.rows(name), probes)
+        m, d = _motion_vs_board(log, log.rows(name), probes, ep.phase_end_knife.get(name))
         out[f"{name}_knife_motion_m"], out[f"{name}_knife_motion_deg"] = m, d
         worst_m, worst_deg = max(worst_m, m), max(worst_deg, d)
     cage = log.rows("cage")

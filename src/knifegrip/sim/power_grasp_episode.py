@@ -373,6 +373,8 @@ class GraspEpisode:
         self.log = GraspLog(int(30.0 / m.opt.timestep), len(self.names), PHASES2)
         self.log.link_names = list(self.names)
         self.phases: list[PhaseRecord] = []
+        self.phase_end_knife: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        """The sensed knife pose each phase ended on (its last run), which its log rows do not hold."""
         self._fromto = np.zeros(6)
         col = {j: k for k, j in enumerate(HAND_JOINTS)}
         self.col = col
@@ -614,6 +616,7 @@ class GraspEpisode:
             if note is not None or problem:
                 rec.t_end = float(self.data.time)
                 rec.success, rec.reason = not problem, note if note is not None else problem
+                self.phase_end_knife[name] = (self.reading.knife_pos.copy(), self.reading.knife_rot.copy())
                 if self.first_warned_phase is None and warning_count(self.data) != self.warnings_at_start:
                     self.first_warned_phase = name
                 return rec.success
