@@ -98,6 +98,12 @@ class FingerCommand:
     index_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
+def same_press_ref(ref: float, q: float, kp_old: float, kp_new: float) -> float:
+    """The reference at which a joint PD of stiffness kp_new presses at the posture q as one of
+    stiffness kp_old with reference ref does: kp_new (ref' - q) = kp_old (ref - q)."""
+    return q + kp_old * (ref - q) / kp_new
+
+
 class PinchController:
     """Thumb under normal-force control, index under position control, the rest held."""
 
@@ -146,9 +152,8 @@ class PinchController:
         """Hold the held joints `columns` with stiffness kp [N m/rad] about the posture q, pressing
         there as they do now: each reference moves so that kp (ref - q) keeps its value."""
         for c in np.asarray(columns, dtype=int):
-            press = self._hold_kp[c] * (self.hold_ref[c] - q[c])
+            self.hold_ref[c] = same_press_ref(self.hold_ref[c], q[c], self._hold_kp[c], kp)
             self._hold_kp[c] = kp
-            self.hold_ref[c] = q[c] + press / kp
 
     def reset_integrators(self) -> None:
         self._state[:] = 0.0
@@ -271,4 +276,4 @@ def _add_jt(jac, cols, dofs, f, tau) -> None:
         tau[cols[k]] += jac[0, d] * f[0] + jac[1, d] * f[1] + jac[2, d] * f[2]
 
 
-__all__ = ["FingerCommand", "FingerGains", "FingertipPoint", "PinchController"]
+__all__ = ["FingerCommand", "FingerGains", "FingertipPoint", "PinchController", "same_press_ref"]

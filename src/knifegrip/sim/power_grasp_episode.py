@@ -47,7 +47,7 @@ from scipy.spatial.transform import Rotation
 from knifegrip import jit
 from knifegrip.control.actuation import _motor_ctrl
 from knifegrip.control.arm_controller import _arm_tick
-from knifegrip.control.finger_controller import FingerCommand, _pinch_tick
+from knifegrip.control.finger_controller import FingerCommand, _pinch_tick, same_press_ref
 from knifegrip.control.mujoco_c import mj_geomDistance, mj_getState
 from knifegrip.control.sensing import Reading
 from knifegrip.control.wrap import WrapCloser, WrapJoint, WrapSettings
@@ -570,7 +570,7 @@ class GraspEpisode:
         q = self.reading.hand_q
         self.pinch.stiffen_held(cols, kp, q)
         for c in cols:
-            self.joint_ref[c] = q[c] + self.joint_kp[c] * (self.joint_ref[c] - q[c]) / kp
+            self.joint_ref[c] = same_press_ref(self.joint_ref[c], q[c], self.joint_kp[c], kp)
             self.joint_kp[c] = kp
 
     # -- one tick --------------------------------------------------------------------------
