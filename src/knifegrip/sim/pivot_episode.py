@@ -34,6 +34,7 @@ from knifegrip.control.arm_controller import ArmController, ArmControllerConfig,
 from knifegrip.control.finger_controller import FingerCommand, FingerGains, FingertipPoint, PinchController
 from knifegrip.control.joint_hold import JointHold
 from knifegrip.control.sensing import Reading
+from knifegrip.control.wrist_hold import wrist_hold_gains
 from knifegrip.geometry import handle_end, mass_properties, pivot_point_candidates, point_p0
 from knifegrip.geometry import KnifeSpec, Pinch
 from knifegrip.geometry.vec3 import cross3
@@ -47,7 +48,7 @@ from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, 
 from knifegrip.sim.pinch_strength import PinchStrength, pinch_strength
 from knifegrip.sim.placement import Placement, cap_point
 from knifegrip.sim.scene import Scene, warning_count
-from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
+from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS, WRIST_JOINTS
 from knifegrip.sim.truth import ContactTruth
 from knifegrip.sim.wiring import Wiring, wire
 
@@ -75,6 +76,9 @@ SEARCH_DURATION = 1.5
 PINCH_FELT_FRACTION = 0.25
 """The preload is complete when thumb and index each feel at least this share of the squeeze."""
 
+
+WRIST_COLUMNS = np.array([HAND_JOINTS.index(j) for j in WRIST_JOINTS])
+"""The wrist joints' columns in the hand's joint vector."""
 
 PHASES = ("settle", "approach", "descend", "close", "preload", "pivot", "hold")
 
@@ -481,7 +485,8 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
             if t >= phase_start + timing.descend - 1e-9:
                 tracker = _JointTracker(wiring, plan.pregrasp.arm_q(), plan.grasp.arm_q(), plan.pregrasp.hand_q(), plan.grasp.hand_q(), t, timing.close)
                 # thumb, index: the fingertip points of the grasp posture, found at settle
-                pinch_ctrl = PinchController(robot, thumb, index, hold_ref=plan.grasp.hand_q(), gains=settings.finger_gains)
+                pinch_ctrl = PinchController(robot, thumb, index, hold_ref=plan.grasp.hand_q(), gains=settings.finger_gains,
+                                             wrist_gains=wrist_hold_gains(robot, WRIST_COLUMNS, max(settings.arm.kp)))
                 begin("close", t)
         elif name in ("close", "preload"):
             arm_tau, _ = tracker.torques(reading, hand=False)
