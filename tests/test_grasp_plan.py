@@ -122,3 +122,17 @@ def test_a_cradle_pinch_moves_both_contacts_down_the_section_from_the_level_pinc
     assert cradle.edge_angle == pytest.approx(level.section_angle + np.radians(6.0))
     # lower in the world, both of them, by the section's geometry
     assert (rot @ cradle.p1)[2] < (rot @ level.p1)[2] and (rot @ cradle.p2)[2] < (rot @ level.p2)[2]
+
+
+def test_the_index_never_adducts_into_the_middle_finger():
+    # The hand holds the middle finger at MFJ4 = 0, where the two proximal phalanges already
+    # touch: an index posture with FFJ4 < 0 would press on it (placement.INDEX_ADDUCTION_LIMIT).
+    from knifegrip.sim.placement import INDEX_ADDUCTION_LIMIT, PLACEMENT_JOINTS
+
+    scene = compile_scene(SceneConfig(knife=resolve_knife("paring")))
+    data = scene.make_data()
+    plan = plan_grasp(scene, data.xpos[scene.knife_body_id].copy(), data.xmat[scene.knife_body_id].reshape(3, 3).copy(),
+                      data.qpos.copy(), np.array(scene.config.arm_home))
+    ff4 = PLACEMENT_JOINTS.index("rh_FFJ4")
+    for posture in (plan.grasp, plan.pregrasp, plan.above):
+        assert posture.q[ff4] >= INDEX_ADDUCTION_LIMIT

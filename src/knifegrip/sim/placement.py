@@ -37,6 +37,13 @@ PLACEMENT_JOINTS: tuple[str, ...] = (
 JOINT_MARGIN: dict[str, float] = {"rh_WRJ": 0.05, "rh_TH": 0.10, "rh_FF": 0.05}
 """Distance kept from each joint limit [rad] (grasp_findings.md: thumb joints ≥ 0.10 inside)."""
 
+INDEX_ADDUCTION_LIMIT = 0.0
+"""Least FFJ4 of a pinch posture [rad]. The hand holds the middle finger at MFJ4 = 0, where the two
+fingers' proximal phalanges already touch, so an index adducted toward it (FFJ4 < 0) presses on it
+and spends its abduction motor's torque there (paring: FFJ4 = -0.2 rad put that motor at 72 % of
+its limit during the pivot and the index gave way; 4 of 7 starts within 0.5 mm / 0.5 deg lost the
+knife, none at FFJ4 >= 0)."""
+
 CAP_THETA_RANGE = (np.radians(35.0), np.radians(85.0))
 """Contact normal's angle from the capsule axis: on the tip cap, pad side (90° = pure pad)."""
 CAP_PHI_RANGE = (np.radians(-30.0), np.radians(30.0))
@@ -130,6 +137,8 @@ class PlacementSolver:
         lo[arm], hi[arm] = -2 * np.pi, 2 * np.pi  # UR joints turn ±2π (the elbow ±π, set below)
         lo[2], hi[2] = -np.pi, np.pi
         margin = np.array([next((v for k, v in JOINT_MARGIN.items() if n.startswith(k)), 0.0) for n in PLACEMENT_JOINTS])
+        ff4 = PLACEMENT_JOINTS.index("rh_FFJ4")
+        lo[ff4] = max(lo[ff4], INDEX_ADDUCTION_LIMIT - margin[ff4])  # no index into the middle finger
         self.lower = np.r_[lo + margin, [CAP_THETA_RANGE[0], CAP_PHI_RANGE[0]] * 2]
         self.upper = np.r_[hi - margin, [CAP_THETA_RANGE[1], CAP_PHI_RANGE[1]] * 2]
         self._bodies = {f: self.model.body(FINGERTIPS[f].body).id for f in ("th", "ff")}
