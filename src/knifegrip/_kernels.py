@@ -16,7 +16,7 @@ from numba import types as nt
 from numba.core.caching import FunctionCache
 from numba.extending import intrinsic
 
-from knifegrip.control import mujoco_c
+from knifegrip import mujoco_c
 
 jit = numba.njit(cache=True)  # for the module's own functions
 
@@ -93,7 +93,7 @@ def libm_pow(x, y):
 # The library the bindings use is made visible to LLVM's linker, and each function is declared by
 # name in the kernel's IR (as `pow` above), so cached kernels resolve it when they load: a ctypes
 # function in a kernel would be a per-process address, which numba's cache does not store.
-# `knifegrip.control.mujoco_c` holds the interpreted twins (ctypes, the same C functions).
+# `knifegrip.mujoco_c` holds the interpreted twins (ctypes, the same C functions).
 _llvm_binding.load_library_permanently(mujoco_c.LIBRARY)
 
 

@@ -54,7 +54,7 @@ import mujoco
 import numpy as np
 
 from knifegrip import jit
-from knifegrip.control.mujoco_c import mj_fullM, mj_jac, mj_jacDot, mj_jacSite, mju_mat2Quat, mju_subQuat
+from knifegrip.mujoco_c import mj_fullM, mj_jac, mj_jacDot, mj_jacSite, mju_mat2Quat, mju_subQuat
 from knifegrip.control.robot_model import evaluate_sensed_state, load_sensed_state
 from knifegrip.control.sensing import Reading, SensorLayout
 from knifegrip.errors import ParameterError

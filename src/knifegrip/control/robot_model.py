@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from knifegrip import jit
-from knifegrip.control.mujoco_c import mj_comPos, mj_comVel, mj_crb, mj_kinematics, mj_passive, mj_rne
+from knifegrip.mujoco_c import mj_comPos, mj_comVel, mj_crb, mj_kinematics, mj_passive, mj_rne
 from knifegrip.control.sensing import Reading, SensorLayout
 
 
@@ -95,7 +95,7 @@ def load_sensed_state(
 def evaluate_sensed_state(m, d, qpos, qvel, addresses, arm_q, arm_qd, hand_q, hand_qd, inertia, bias) -> None:
     """`load_sensed_state` on the private model's and data's addresses (m, d) and its qpos, qvel
     and qfrc_bias (`bias`); `addresses`: arm qpos | arm dofs | hand qpos | hand dofs (the
-    layout's `addresses`). MuJoCo's pipeline stages through `knifegrip.control.mujoco_c`."""
+    layout's `addresses`). MuJoCo's pipeline stages through `knifegrip.mujoco_c`."""
     na, nh = arm_q.shape[0], hand_q.shape[0]
     for k in range(na):
         qpos[addresses[k]] = arm_q[k]

@@ -48,7 +48,7 @@ from knifegrip import jit
 from knifegrip.control.actuation import _motor_ctrl
 from knifegrip.control.arm_controller import _arm_tick
 from knifegrip.control.finger_controller import FingerCommand, _pinch_tick, same_press_ref
-from knifegrip.control.mujoco_c import mj_geomDistance, mj_getState
+from knifegrip.mujoco_c import mj_geomDistance, mj_getState
 from knifegrip.control.sensing import Reading
 from knifegrip.control.wrap import WrapCloser, WrapJoint, WrapSettings
 from knifegrip.geometry import handle_end, mass_properties, point_p0
