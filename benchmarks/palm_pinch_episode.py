@@ -29,7 +29,7 @@ import palm_pinch_search as search  # noqa: E402
 from knifegrip.geometry import handle_end, resolve_knife  # noqa: E402
 from knifegrip.report.pivot_report import judge, pivot_metrics  # noqa: E402
 from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: E402
-from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: E402
+from knifegrip.world.scene import SceneConfig, compile_scene  # noqa: E402
 
 
 def end_measures(scene, data) -> dict:

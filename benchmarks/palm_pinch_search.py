@@ -62,7 +62,7 @@ from knifegrip.sim.grasp_plan import (
 )
 from knifegrip.sim.pivot_geometry import PivotGeometryChecker, _turned
 from knifegrip.sim.placement import NOMINAL_FINGERS, PLACEMENT_JOINTS, PlacementSolver
-from knifegrip.sim.scene import SceneConfig, compile_scene
+from knifegrip.world.scene import SceneConfig, compile_scene
 
 POSTURES = {
     # wrist 2, thumb THJ5..THJ1, index FFJ4, FFJ3, FFJ2 (= FFJ1)
@@ -291,7 +291,7 @@ def pinch_bound(width: float = 0.024, starts: int = 40, seed: int = 1, out=sys.s
     from scipy.optimize import minimize
 
     from knifegrip.sim.placement import CAP_PHI_RANGE, CAP_THETA_RANGE, cap_point
-    from knifegrip.sim.shadow_hand import FINGERTIPS
+    from knifegrip.world.shadow_hand import FINGERTIPS
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
     m = scene.model

@@ -31,7 +31,7 @@ import numpy as np
 
 from knifegrip import bench
 from knifegrip.sim.pivot_episode import PHASES
-from knifegrip.sim.scene import KNIFE_BODY
+from knifegrip.world.scene import KNIFE_BODY
 
 _CLOCK = "#include <time.h>\ndouble knifegrip_now_us(void) { struct timespec t; " \
          "clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec * 1e6 + t.tv_nsec * 1e-3; }\n"

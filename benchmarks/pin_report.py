@@ -26,7 +26,7 @@ def fingerprint() -> dict:
     from knifegrip.geometry import resolve_knife
     from knifegrip.report.pivot_report import pivot_metrics
     from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
-    from knifegrip.sim.scene import SceneConfig, compile_scene
+    from knifegrip.world.scene import SceneConfig, compile_scene
 
     run = run_pivot(compile_scene(SceneConfig(knife=resolve_knife("chef"))), PivotSettings())
     series = run.log.timeseries()

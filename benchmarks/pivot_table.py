@@ -13,9 +13,9 @@ from concurrent.futures import ProcessPoolExecutor
 
 from knifegrip.geometry import BUILTIN_KNIVES, resolve_knife
 from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
-from knifegrip.sim.contact import ContactSettings
+from knifegrip.world.contact import ContactSettings
 from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
-from knifegrip.sim.scene import SceneConfig, compile_scene
+from knifegrip.world.scene import SceneConfig, compile_scene
 
 
 def one(case: tuple[str, float, float, float, float]) -> str:

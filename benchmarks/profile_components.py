@@ -117,7 +117,7 @@ def main() -> int:
     if args.run and args.pivot:
         from knifegrip.geometry import resolve_knife  # noqa: PLC0415
         from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: PLC0415
-        from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: PLC0415
+        from knifegrip.world.scene import SceneConfig, compile_scene  # noqa: PLC0415
 
         scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
         for _ in range(args.run):

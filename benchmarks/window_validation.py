@@ -56,10 +56,10 @@ from knifegrip.mechanics.squeeze_window import (
 )
 from knifegrip.planning.pivot_path import plan_pivot
 from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
-from knifegrip.sim.contact import ContactSettings
+from knifegrip.world.contact import ContactSettings
 from knifegrip.sim.episode_log import EpisodeLog
 from knifegrip.sim.pivot_episode import PHASES, PivotRun, PivotSettings, run_pivot
-from knifegrip.sim.scene import Scene, SceneConfig, compile_scene
+from knifegrip.world.scene import Scene, SceneConfig, compile_scene
 
 CASES = (
     "chef:1:0.05:0.005",  # the defaults: cone-limited below, board above

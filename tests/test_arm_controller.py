@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from knifegrip.control.actuation import ActuatorMap
+from knifegrip.world.motors import ActuatorMap
 from knifegrip.control.arm_controller import (
     DEFAULT_KD,
     ArmController,
@@ -29,23 +29,23 @@ from knifegrip.control.joint_hold import JointHold
 from knifegrip.control.robot_model import RobotModel
 from knifegrip.control.sensing import Reading, SensorLayout, Sensors
 from knifegrip.errors import ParameterError
-from knifegrip.sim import collision
-from knifegrip.sim.contact import ContactSettings, apply_physics_options
-from knifegrip.sim.shadow_hand import (
+from knifegrip.world import collision
+from knifegrip.world.contact import ContactSettings, apply_physics_options
+from knifegrip.world.shadow_hand import (
     ACTUATED_JOINTS,
     COUPLED_JOINTS,
     HAND_JOINTS,
     HAND_TORQUE_LIMITS,
     add_shadow_hand,
 )
-from knifegrip.sim.ur10 import UR10_JOINTS, UR10_TORQUE_LIMITS, add_ur10
+from knifegrip.world.ur10 import UR10_JOINTS, UR10_TORQUE_LIMITS, add_ur10
 
 HOME = (0.0, -1.9, 1.9, -1.57, -1.57, 0.0)
 """The scene's home pose: palm about 0.35 m above the base, fingers down."""
 BASE_HEIGHT = 0.74
 SETTLE = 0.3
 """Joint hold before the arm controller takes over [s] (as an episode starts from home)."""
-FT_MASS, FT_RADIUS, FT_THICKNESS = 0.1, 0.0325, 0.0157  # as knifegrip.sim.scene
+FT_MASS, FT_RADIUS, FT_THICKNESS = 0.1, 0.0325, 0.0157  # as knifegrip.world.scene
 PALM = "rh_palm"
 
 MOVE = np.array([0.10, 0.0, 0.0])
@@ -75,7 +75,7 @@ def _build_model() -> mujoco.MjModel:
     )
     arm = add_ur10(spec.worldbody, pos=(0.0, 0.0, BASE_HEIGHT))
     flange = arm.flange
-    # as knifegrip.sim.scene._add_ft_sensor: the sensor site on the arm-side face
+    # as knifegrip.world.scene._add_ft_sensor: the sensor site on the arm-side face
     sensor = flange.parent.add_body(name="ft_sensor", pos=list(flange.pos), quat=list(flange.quat))
     sensor.add_geom(
         name="ft_housing",

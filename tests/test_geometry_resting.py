@@ -20,7 +20,7 @@ from knifegrip.geometry import (
     resting_pose,
 )
 from knifegrip.geometry.resting import RestingPose
-from knifegrip.sim.contact import ContactSettings, apply_physics_options, configure_board_geom, configure_knife_geom
+from knifegrip.world.contact import ContactSettings, apply_physics_options, configure_board_geom, configure_knife_geom
 
 NAMES = sorted(BUILTIN_KNIVES)
 POINTED = sorted(n for n, s in BUILTIN_KNIVES.items() if s.blade.tip == "pointed")

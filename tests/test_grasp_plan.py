@@ -6,7 +6,7 @@ import pytest
 from knifegrip.geometry import BUILTIN_KNIVES, choose_pinch_pair, pinch_at, resolve_knife
 from knifegrip.sim.grasp_plan import MIN_BOARD_CLEARANCE, MIN_KNIFE_CLEARANCE, MIN_REACH, plan_grasp
 from knifegrip.sim.placement import NORMAL_TOLERANCE, POSITION_TOLERANCE
-from knifegrip.sim.scene import SceneConfig, compile_scene
+from knifegrip.world.scene import SceneConfig, compile_scene
 
 
 @pytest.mark.parametrize("name", BUILTIN_KNIVES)
@@ -60,7 +60,7 @@ def test_a_deferred_approach_is_the_approach_the_full_plan_solves():
 def test_approach_postures_are_found_where_one_jump_from_the_pinch_fails():
     # Sweep run 134 (nakiri at yaw 20°): a 12 mm back-off from the pinch posture in one jump
     # lands on a joint bound for two of the three ℓ candidates; continuation reaches it.
-    from knifegrip.sim.contact import ContactSettings
+    from knifegrip.world.contact import ContactSettings
     from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
 
     scene = compile_scene(SceneConfig(

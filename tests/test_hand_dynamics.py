@@ -30,7 +30,7 @@ from knifegrip.mechanics.hand_dynamics import (
     coupling_matrix,
     reduced_hand_dynamics,
 )
-from knifegrip.sim.shadow_hand import (
+from knifegrip.world.shadow_hand import (
     COUPLED_JOINTS,
     COUPLING_SOLIMP,
     FINGER_JOINTS,
@@ -38,7 +38,7 @@ from knifegrip.sim.shadow_hand import (
     HAND_JOINTS,
     add_shadow_hand,
 )
-from knifegrip.sim.ur10 import UR10_JOINTS, add_ur10
+from knifegrip.world.ur10 import UR10_JOINTS, add_ur10
 
 SELECTED = (*FINGER_JOINTS["th"], *FINGER_JOINTS["ff"])
 """th_h: the thumb's and index finger's joints."""

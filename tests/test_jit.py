@@ -182,7 +182,7 @@ def checked():
     return checker.results
 
 
-KERNELS = ("_read", "evaluate_sensed_state", "_arm_tick", "_pinch_tick", "_motor_ctrl", "_group_sums",
+KERNELS = ("_read", "evaluate_sensed_state", "_arm_tick", "_pinch_tick", "motor_ctrl", "contact_sums",
            "_solve", "_turn_about_at", "_drift", "_tip", "_end_tick", "_board_gap", "_carried_pinch_tick",
            "_pivot_log_row")
 """The kernels the default episode calls (phase 2's `_carried` runs inside `_carried_pinch_tick`)."""
@@ -255,9 +255,9 @@ def test_the_contact_loops_read_mj_contact_force_on_either_cone(cone):
     import mujoco  # noqa: PLC0415
 
     from knifegrip.geometry import resolve_knife  # noqa: PLC0415
-    from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: PLC0415
+    from knifegrip.world.scene import SceneConfig, compile_scene  # noqa: PLC0415
     from knifegrip.sim.truth import ContactTruth  # noqa: PLC0415
-    from knifegrip.sim.wiring import wire  # noqa: PLC0415
+    from knifegrip.control.wiring import wire  # noqa: PLC0415
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
     model = scene.model

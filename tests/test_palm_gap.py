@@ -14,7 +14,7 @@ from knifegrip.sim.grasp_plan import (
     plan_grasp,
 )
 from knifegrip.sim.placement import NOMINAL_FINGERS
-from knifegrip.sim.scene import SceneConfig, compile_scene
+from knifegrip.world.scene import SceneConfig, compile_scene
 
 
 @pytest.fixture(scope="module")

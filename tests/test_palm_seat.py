@@ -12,7 +12,7 @@ from knifegrip.scenario import Scenario
 from knifegrip.sim.grasp_metrics import PALM_LINKS
 from knifegrip.sim.pivot_episode import run_pivot
 from knifegrip.sim.power_grasp_episode import GraspSettings, run_power_grasp
-from knifegrip.sim.scene import compile_scene
+from knifegrip.world.scene import compile_scene
 
 
 def _paring(settings: GraspSettings | None = None, stop_after: str = "hold"):

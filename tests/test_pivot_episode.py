@@ -7,7 +7,7 @@ from knifegrip.geometry import resolve_knife
 from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
 from knifegrip.sim.grasp_plan import PINCH_FAMILIES
 from knifegrip.sim.pivot_episode import PHASES, PivotSettings, run_pivot
-from knifegrip.sim.scene import SceneConfig, compile_scene
+from knifegrip.world.scene import SceneConfig, compile_scene
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +83,7 @@ def test_small_and_square_tipped_knives_meet_every_invariant(name):
 
 def _sweep_scene(knife: str, mu: float, mu_board: float, eta: float, yaw: float, offset: tuple[float, float]):
     """The scene of one run of sweeps/paper_ranges.toml (its drawn values, in full precision)."""
-    from knifegrip.sim.contact import ContactSettings
+    from knifegrip.world.contact import ContactSettings
 
     return compile_scene(SceneConfig(knife=resolve_knife(knife), contact=ContactSettings(mu=mu, mu_board=mu_board, eta=eta),
                                      knife_yaw_deg=yaw, knife_offset_m=offset))
@@ -196,7 +196,7 @@ def test_the_chef_at_low_friction_pivots_in_a_cradle_pinch():
     # mu = 0.5: the level pinch's window is empty (creep bound 9.32 N above the board bound 7.2 N;
     # forced at 6.5 N the index crept 2.8 mm up the handle and slid off at psi = 14 deg). Both
     # contacts lower on the section open the window, and the pivot meets every invariant in it.
-    from knifegrip.sim.contact import ContactSettings
+    from knifegrip.world.contact import ContactSettings
     from knifegrip.sim.pivot_episode import MIN_WINDOW_RATIO
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef"), contact=ContactSettings(mu=0.5)))
@@ -211,7 +211,7 @@ def test_the_chef_at_low_friction_pivots_in_a_cradle_pinch():
 
 
 def test_the_cradle_fallback_leaves_the_low_friction_chef_refused_when_off():
-    from knifegrip.sim.contact import ContactSettings
+    from knifegrip.world.contact import ContactSettings
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef"), contact=ContactSettings(mu=0.5)))
     run = run_pivot(scene, PivotSettings(cradle_fallback=False))

@@ -8,7 +8,7 @@ import pytest
 from knifegrip.scenario import Scenario
 from knifegrip.sim.pivot_episode import run_pivot
 from knifegrip.sim.power_grasp_episode import GraspSettings, run_power_grasp
-from knifegrip.sim.scene import compile_scene
+from knifegrip.world.scene import compile_scene
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ from knifegrip.errors import InputError
 from knifegrip.geometry import BUILTIN_KNIVES
 from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.scenario import Scenario, load_scenario, override, scenario_from_mapping, scenario_to_toml
-from knifegrip.sim.contact import ContactSettings
+from knifegrip.world.contact import ContactSettings
 from knifegrip.sim.pivot_episode import PivotSettings
 from knifegrip.sim.power_grasp_episode import GraspSettings
 

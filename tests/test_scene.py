@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from knifegrip.geometry import BUILTIN_KNIVES, mass_properties, resolve_knife
-from knifegrip.sim.contact import ContactSettings
-from knifegrip.sim.scene import SceneConfig, compile_scene
+from knifegrip.world.contact import ContactSettings
+from knifegrip.world.scene import SceneConfig, compile_scene
 from knifegrip.sim.settle import hold_and_settle
-from knifegrip.sim.wiring import wire
+from knifegrip.control.wiring import wire
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +95,7 @@ def test_same_configuration_gives_bit_identical_results() -> None:
 
 def test_the_scene_has_the_documented_cameras(chef_scene) -> None:
     from knifegrip.cli import CAMERAS as CLI_CAMERAS  # noqa: PLC0415
-    from knifegrip.sim.scene import CAMERAS  # noqa: PLC0415
+    from knifegrip.world.scene import CAMERAS  # noqa: PLC0415
 
     model = chef_scene.model
     assert sorted(model.camera(i).name for i in range(model.ncam)) == sorted(CAMERAS)
@@ -104,7 +104,7 @@ def test_the_scene_has_the_documented_cameras(chef_scene) -> None:
 
 def test_a_camera_changes_no_dynamics(monkeypatch) -> None:
     """The `hand` camera (added for the pictures) leaves every step bit for bit as it was."""
-    from knifegrip.sim import scene as scene_module  # noqa: PLC0415
+    from knifegrip.world import scene as scene_module  # noqa: PLC0415
 
     def settled():
         scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))

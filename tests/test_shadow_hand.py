@@ -10,8 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from knifegrip.sim import shadow_hand as sh
-from knifegrip.sim.collision import HAND_CONAFFINITY, HAND_CONTYPE
+from knifegrip.world import shadow_hand as sh
+from knifegrip.world.collision import HAND_CONAFFINITY, HAND_CONTYPE
 
 FLEX_SECONDS = 2.0
 

@@ -1,4 +1,4 @@
-"""Soft-finger contract of the hand-knife contact (knifegrip.sim.contact, docs/contact_model.md).
+"""Soft-finger contract of the hand-knife contact (knifegrip.world.contact, docs/contact_model.md).
 
 The rig: a handle-sized box (18 x 120 x 25 mm, 0.1 kg) squeezed along x between two capsule
 fingertips (r = 8 mm, 20 g) and held only by those contacts. Each pad rides a slide joint along
@@ -34,7 +34,7 @@ import numpy as np
 import pytest
 
 from knifegrip.errors import ParameterError
-from knifegrip.sim.contact import (
+from knifegrip.world.contact import (
     ContactSettings,
     apply_physics_options,
     configure_board_geom,

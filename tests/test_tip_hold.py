@@ -8,9 +8,9 @@ import pytest
 
 from knifegrip.control.tip_hold import TipChain, TipHold
 from knifegrip.geometry import resolve_knife
-from knifegrip.sim.scene import SceneConfig, compile_scene
-from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
-from knifegrip.sim.wiring import wire
+from knifegrip.world.scene import SceneConfig, compile_scene
+from knifegrip.world.shadow_hand import FINGER_JOINTS, HAND_JOINTS
+from knifegrip.control.wiring import wire
 
 FINGERS = ("mf", "rf", "lf")
 

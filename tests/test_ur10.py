@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from knifegrip.errors import ParameterError
-from knifegrip.sim import collision
-from knifegrip.sim.ur10 import (
+from knifegrip.world import collision
+from knifegrip.world.ur10 import (
     UR10_BASE,
     UR10_BASE_MASS,
     UR10_DH_D,

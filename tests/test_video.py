@@ -14,7 +14,7 @@ from knifegrip.geometry import resolve_knife
 from knifegrip.report.render import RenderError
 from knifegrip.report.video import FPS, VideoRecorder
 from knifegrip.sim.pivot_episode import PivotSettings, PivotTiming, run_pivot
-from knifegrip.sim.scene import SceneConfig, compile_scene
+from knifegrip.world.scene import SceneConfig, compile_scene
 
 SHORT = PivotTiming(settle=0.3, approach=0.5, descend=0.3, close=0.3, preload=0.2, t01=0.3, t12=0.4, hold=0.1)
 """A 2.4 s episode through every phase (it need not succeed: it has contacts to draw)."""

@@ -344,7 +344,7 @@ def _placement_case(scene, run) -> Callable[[], object]:
     from knifegrip.geometry import mass_properties  # noqa: PLC0415
     from knifegrip.sim.pivot_episode import PHASES  # noqa: PLC0415
     from knifegrip.sim.placement import PlacementSolver  # noqa: PLC0415
-    from knifegrip.sim.ur10 import UR10_JOINTS  # noqa: PLC0415
+    from knifegrip.world.ur10 import UR10_JOINTS  # noqa: PLC0415
 
     log, plan = run.log, run.plan
     k = int(np.argmax(log.phase[: log.n] == PHASES.index("approach")))  # the planning tick
@@ -385,7 +385,7 @@ def measure(knife: str = "chef", repeats: int = 5, progress: Callable[[str], Non
             phases: str | None = None, disturbance: bool = False) -> dict:
     """Run the benchmark and return its result (see the module docstring)."""
     from knifegrip.sim.pivot_episode import run_pivot  # noqa: PLC0415
-    from knifegrip.sim.scene import compile_scene  # noqa: PLC0415
+    from knifegrip.world.scene import compile_scene  # noqa: PLC0415
 
     if repeats < 1:
         raise InputError(f"--repeats must be at least 1 (got {repeats}).")

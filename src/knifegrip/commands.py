@@ -13,7 +13,7 @@ from knifegrip.errors import InputError
 from knifegrip.geometry import BUILTIN_KNIVES, resolve_knife
 from knifegrip.report.knife_summary import knife_summary
 from knifegrip.scenario import Scenario, load_scenario, override, parse_assignment, scenario_to_toml
-from knifegrip.sim.contact import ContactSettings
+from knifegrip.world.contact import ContactSettings
 
 
 def dispatch(args: argparse.Namespace) -> int:
@@ -59,7 +59,7 @@ def knives(args: argparse.Namespace) -> int:
 
 
 def scene(args: argparse.Namespace) -> int:
-    from knifegrip.sim.scene import SceneConfig, compile_scene  # noqa: PLC0415
+    from knifegrip.world.scene import SceneConfig, compile_scene  # noqa: PLC0415
 
     built = compile_scene(SceneConfig(knife=resolve_knife(args.knife), contact=_contact(args)))
     data = built.make_data()

@@ -39,7 +39,7 @@ from knifegrip.scenario import Scenario, scenario_to_toml
 from knifegrip.sim.episode_log import EpisodeLog
 from knifegrip.sim.observers import fan_out
 from knifegrip.sim.pivot_episode import TickObserver
-from knifegrip.sim.scene import Scene, compile_scene
+from knifegrip.world.scene import Scene, compile_scene
 
 TIMING_KEYS = ("timing",)
 """Report keys that measure the machine, not the episode (they differ between identical runs)."""
@@ -209,7 +209,7 @@ PHASE2_METRICS = ("grasp_type", "power_grasp_links", "phase2_knife_motion_m", "p
 
 def _settle_report(built: Scene, params: dict, observer: TickObserver | None) -> dict:
     from knifegrip.sim.settle import hold_and_settle  # noqa: PLC0415
-    from knifegrip.sim.wiring import wire  # noqa: PLC0415
+    from knifegrip.control.wiring import wire  # noqa: PLC0415
 
     start = time.perf_counter()
     data = built.make_data()

@@ -34,10 +34,10 @@ from knifegrip.geometry import KnifeSpec, handle_end, point_p0, resolve_knife
 from knifegrip.report.grasp_report import GraspLimits
 from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.report.render import DEFAULT_CAMERA
-from knifegrip.sim.contact import ContactSettings
+from knifegrip.world.contact import ContactSettings
 from knifegrip.sim.pivot_episode import PivotSettings, PivotTiming
 from knifegrip.sim.power_grasp_episode import GraspSettings
-from knifegrip.sim.scene import BoardGeometry, Camera, SceneConfig
+from knifegrip.world.scene import BoardGeometry, Camera, SceneConfig
 
 _TIMING, _FINGERS, _ARM = PivotTiming(), FingerGains(), ArmControllerConfig()
 _PIVOT, _LIMITS, _CONTACT = PivotSettings(), PivotLimits(), ContactSettings()
@@ -343,7 +343,7 @@ def _check_on_board(s: Scenario, board: BoardGeometry = BoardGeometry()) -> None
     point, butt = point_p0(spec)[:2], handle_end(spec)[:2]
     spine = spec.handle.height / 2
     y0, y1 = min(-spine, spine - spec.blade.height), spine  # y points to the spine
-    middle = (point + butt) / 2  # what the offset places (`knifegrip.sim.scene.knife_placement`)
+    middle = (point + butt) / 2  # what the offset places (`knifegrip.world.scene.knife_placement`)
     corners = np.array([[x, y] for x in (butt[0], point[0]) for y in (y0, y1)]) - middle
     yaw = math.radians(s.knife_yaw_deg)
     turn = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])

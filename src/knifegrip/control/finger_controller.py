@@ -34,6 +34,7 @@ from knifegrip.mujoco_c import mj_jac
 from knifegrip.control.robot_model import RobotModel
 from knifegrip.control.sensing import Reading
 from knifegrip.geometry.fixed_order import mat3_vec, matvec
+from knifegrip.world.fingertip import FingertipPoint
 
 
 @dataclass(frozen=True)
@@ -64,19 +65,6 @@ class FingerGains:
     """Bound on each entry of ∫e dt [m s] (anti-windup)."""
     force_integral_limit: float = 0.3
     """Bound on ∫(F_d - F) dt [N s]."""
-
-
-@dataclass(frozen=True)
-class FingertipPoint:
-    """A point fixed to a finger's distal link and the joints that move it."""
-
-    body_id: int
-    local_point: np.ndarray
-    """Point in the distal body frame [m]."""
-    hand_columns: np.ndarray
-    """Indices, into the hand's joint vector, of the joints that move this finger."""
-    tactile_slot: int
-    """Row of `Reading.tactile_*` of this fingertip's geom."""
 
 
 @dataclass
@@ -276,4 +264,4 @@ def _add_jt(jac, cols, dofs, f, tau) -> None:
         tau[cols[k]] += jac[0, d] * f[0] + jac[1, d] * f[1] + jac[2, d] * f[2]
 
 
-__all__ = ["FingerCommand", "FingerGains", "FingertipPoint", "PinchController", "same_press_ref"]
+__all__ = ["FingerCommand", "FingerGains", "PinchController", "same_press_ref"]

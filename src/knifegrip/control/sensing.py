@@ -18,6 +18,7 @@ import numpy as np
 
 from knifegrip import jit
 from knifegrip.geometry.fixed_order import mat3_vec, quat_to_mat
+from knifegrip.world.contact_sums import ON_GEOM, SUM_COLUMNS, contact_frame_forces, contact_sums
 
 
 class JointIndex(NamedTuple):
@@ -135,7 +136,8 @@ class Sensors:
         self._arm_q, self._arm_v, self._hand_q, self._hand_v = layout.index
         self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
         self._slot_table, self._knife_table = slot, model.geom_bodyid == layout.knife_body
-        self._sums = np.zeros((n, 8))
+        self._sums = np.zeros((n, SUM_COLUMNS))
+        self._no_others = np.zeros(0, dtype=np.int64)
         self._adr = np.array((layout.force_adr, layout.torque_adr, layout.knife_qpos, layout.knife_dof))
         nq, nv = model.nq, model.nv
         kq, kv = layout.knife_qpos, layout.knife_dof
@@ -173,7 +175,7 @@ class Sensors:
         if self._views[0] is not data:
             self._views = (data, (data.qpos, data.qvel, data.sensordata))
         self._read(*self._views[1], self._adr, buf, *self._contacts(data), self._slot_table, self._knife_table,
-                   self._sums)
+                   self._sums, self._no_others)
         nq, ft, rot = self._nq, self._ft, self._rot
         joints = self._joint_slices
         if joints is None:  # some joints' addresses are no runs: gathered from qpos and qvel
@@ -206,23 +208,8 @@ class Sensors:
         return c.geom, c.frame, c.pos, *contact_frame_forces(self._model, data, self._elliptic, c)
 
 
-def contact_frame_forces(model: mujoco.MjModel, data: mujoco.MjData, elliptic: bool, contacts=None) -> tuple:
-    """(forces, address, dim): contact i's force in its own frame is forces[address[i]:][:dim[i]]
-    (normal first; zero where address < 0). On elliptic cones these are the efc forces as they
-    are (what mj_contactForce returns there); on other cones mj_contactForce's, one call a contact.
-    `contacts`: `data.contact` if the caller has it already."""
-    contacts = data.contact if contacts is None else contacts
-    if elliptic:
-        return data.efc_force, contacts.efc_address, contacts.dim
-    n = data.ncon
-    forces, w = np.zeros(3 * n), np.zeros(6)
-    for i in range(n):
-        mujoco.mj_contactForce(model, data, i, w)
-        forces[3 * i:3 * i + 3] = w[:3]
-    return forces, np.arange(0, 3 * n, 3, dtype=np.int32), np.full(n, 3, dtype=np.int32)
-
-
-def _read(qpos, qvel, sensor, adr, buf, geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums) -> None:
+def _read(qpos, qvel, sensor, adr, buf, geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums,
+          no_others) -> None:
     """A reading into `buf` (qpos | qvel | F/T force, torque | knife rotation, row-major | knife
     angular velocity, world | the tactile force (n, 3), point (n, 3, NaN where none) and normal
     force (n) of `tactile_sums`, n = sums' rows); adr: the F/T sensors' addresses, the knife's
@@ -248,35 +235,16 @@ def _read(qpos, qvel, sensor, adr, buf, geom, frame, pos, efc_force, efc_adr, di
     rot = buf[ft + 6:ft + 15]
     quat_to_mat(qpos[adr[2] + 3:adr[2] + 7], rot)
     mat3_vec(rot, qvel[adr[3] + 3:adr[3] + 6], buf[ft + 15:ft + 18])  # the knife's frame -> world
-    tactile_sums(geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums, force, normal, point)
+    tactile_sums(geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums, force, normal, point, no_others)
 
 
-def tactile_sums(geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums, force, normal, point) -> None:
-    """Per tactile slot, in contact order: the force the knife puts on the geom, the sum of the
-    normal forces and their force-weighted mean point (the contacts' own-frame forces as
-    `contact_frame_forces` gives them). `sums`: scratch, a row of 8 per slot."""
-    w = np.zeros(3)
-    for k in range(sums.shape[0]):
-        for j in range(8):
-            sums[k, j] = 0.0
-    for i in range(geom.shape[0]):
-        g1, g2 = geom[i, 0], geom[i, 1]
-        s1, s2 = slot_of[g1], slot_of[g2]
-        if s1 >= 0 and knife[g2]:
-            slot, sign = s1, -1.0  # the contact force acts from geom1 on geom2
-        elif s2 >= 0 and knife[g1]:
-            slot, sign = s2, 1.0
-        else:
-            continue
-        f_n = contact_force(frame[i], efc_force, efc_adr[i], dim[i], w)
-        sums[slot, 0] += sign * w[0]
-        sums[slot, 1] += sign * w[1]
-        sums[slot, 2] += sign * w[2]
-        sums[slot, 3] += f_n
-        sums[slot, 4] += f_n * pos[i, 0]
-        sums[slot, 5] += f_n * pos[i, 1]
-        sums[slot, 6] += f_n * pos[i, 2]
-        sums[slot, 7] = 1.0
+def tactile_sums(geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums, force, normal, point,
+                 no_others) -> None:
+    """Per tactile slot, in contact order (`contact_sums`, the force the knife puts on the geom):
+    the force, the sum of the normal forces and their force-weighted mean point (NaN where no
+    normal force). `sums`: scratch, a row of `SUM_COLUMNS` per slot; `no_others`: an empty int
+    array (the tactile pads list no other geoms)."""
+    contact_sums(geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, ON_GEOM, sums, -1, no_others)
     for slot in range(sums.shape[0]):
         if sums[slot, 7] != 0.0:
             force[slot, 0], force[slot, 1], force[slot, 2] = sums[slot, 0], sums[slot, 1], sums[slot, 2]
@@ -286,20 +254,6 @@ def tactile_sums(geom, frame, pos, efc_force, efc_adr, dim, slot_of, knife, sums
                 point[slot, 0] = sums[slot, 4] / f_n
                 point[slot, 1] = sums[slot, 5] / f_n
                 point[slot, 2] = sums[slot, 6] / f_n
-
-
-def contact_force(frame9, efc_force, adr, dim, w) -> float:
-    """A contact's force in world axes into w (frame^T f, f its own-frame force: normal, then
-    the two tangential components when dim > 1) and its normal force returned."""
-    f0 = f1 = f2 = 0.0
-    if adr >= 0:
-        f0 = efc_force[adr]
-        if dim > 1:
-            f1 = efc_force[adr + 1]
-            f2 = efc_force[adr + 2]
-    for j in range(3):
-        w[j] = frame9[j] * f0 + frame9[3 + j] * f1 + frame9[6 + j] * f2
-    return f0
 
 
 def as_slice(idx: np.ndarray) -> slice | np.ndarray:

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from knifegrip.errors import InputError
 from knifegrip.report.gl import NO_RENDERING_HINT, one_line
-from knifegrip.sim.scene import Camera
+from knifegrip.world.scene import Camera
 
 DEFAULT_CAMERA: Camera = "hand"
 """The scene's camera that frames the hand and the knife from the pinch to the end of the pivot."""

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from knifegrip.sim.scene import warning_count
+from knifegrip.world.scene import warning_count
 
 DIRECTIONS = ("+x_N", "-x_N", "+y_N", "-y_N", "+z_N", "-z_N",
               "+rx_Nm", "-rx_Nm", "+ry_Nm", "-ry_Nm", "+rz_Nm", "-rz_Nm")

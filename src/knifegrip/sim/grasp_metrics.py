@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from knifegrip.sim.scene import warning_count
+from knifegrip.world.scene import warning_count
 
 
 CONTACT_N = 0.01

@@ -38,8 +38,8 @@ from knifegrip.errors import KnifegripError
 from knifegrip.geometry import KnifeSpec, Pinch, handle_end, pinch_at, pinch_pair_at
 from knifegrip.sim.pivot_geometry import PSI_TOLERANCE, PivotGeometry, PivotGeometryChecker
 from knifegrip.sim.placement import NOMINAL_FINGERS, PLACEMENT_JOINTS, Placement, PlacementSolver
-from knifegrip.sim.scene import Scene
-from knifegrip.sim.shadow_hand import FINGERTIPS
+from knifegrip.world.scene import Scene
+from knifegrip.world.shadow_hand import FINGERTIPS
 
 LINE_IN_PALM = np.array([-0.2549, 0.1736, 0.9513])
 """Thumb-to-index direction of ℓ in the palm frame ("palm" family, docs/palm_pinch_search.md:

@@ -20,7 +20,7 @@ from knifegrip.planning.power_grasp import aligned_palm_rotation
 from knifegrip.sim.grasp_metrics import HOLDING_TICKS, LEFT_HAND_TICKS, links_holding, power_grasp_shape
 from knifegrip.sim.pivot_geometry import WRAP_FINGERS
 from knifegrip.sim.poses import TurnAbout, rotation_deg, still
-from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
+from knifegrip.world.shadow_hand import FINGER_JOINTS, HAND_JOINTS
 
 if TYPE_CHECKING:  # the episode that calls these (no import at run time: it imports this module)
     from knifegrip.sim.power_grasp_episode import GraspEpisode

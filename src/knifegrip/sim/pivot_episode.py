@@ -31,7 +31,7 @@ from scipy.spatial.transform import Rotation
 
 from knifegrip import jit
 from knifegrip.control.arm_controller import ArmController, ArmControllerConfig, PoseTarget
-from knifegrip.control.finger_controller import FingerCommand, FingerGains, FingertipPoint, PinchController
+from knifegrip.control.finger_controller import FingerCommand, FingerGains, PinchController
 from knifegrip.control.joint_hold import JointHold
 from knifegrip.control.sensing import Reading
 from knifegrip.geometry import handle_end, mass_properties, pivot_point_candidates, point_p0
@@ -46,10 +46,11 @@ from knifegrip.sim.episode_log import EpisodeLog
 from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, plan_grasp_in_families, with_approach
 from knifegrip.sim.pinch_strength import PinchStrength, pinch_strength
 from knifegrip.sim.placement import Placement, cap_point
-from knifegrip.sim.scene import Scene, warning_count
-from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
+from knifegrip.world.scene import Scene, warning_count
+from knifegrip.world.fingertip import FingertipPoint
+from knifegrip.world.shadow_hand import FINGER_JOINTS, HAND_JOINTS
 from knifegrip.sim.truth import ContactTruth
-from knifegrip.sim.wiring import Wiring, wire
+from knifegrip.control.wiring import Wiring, wire
 
 TOUCH_FORCE = 0.05
 """Tactile normal force on a non-pinching hand link that ends the pivot [N]."""

@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from knifegrip.sim.shadow_hand import FINGER_JOINTS
+from knifegrip.world.shadow_hand import FINGER_JOINTS
 
 PIVOT_STEP = np.radians(0.25)
 """Resolution of the ψ sweep [rad]."""

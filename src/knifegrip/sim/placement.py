@@ -23,8 +23,8 @@ import mujoco
 import numpy as np
 from scipy.optimize import least_squares
 
-from knifegrip.sim.shadow_hand import FINGERTIPS, HAND_JOINTS
-from knifegrip.sim.ur10 import UR10_JOINTS
+from knifegrip.world.shadow_hand import FINGERTIPS, HAND_JOINTS
+from knifegrip.world.ur10 import UR10_JOINTS
 
 PLACEMENT_JOINTS: tuple[str, ...] = (
     *UR10_JOINTS,

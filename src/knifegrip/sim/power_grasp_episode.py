@@ -45,7 +45,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from knifegrip import jit
-from knifegrip.control.actuation import _motor_ctrl
+from knifegrip.world.motors import motor_ctrl
 from knifegrip.control.arm_controller import _arm_tick
 from knifegrip.control.finger_controller import FingerCommand, _pinch_tick, same_press_ref
 from knifegrip.mujoco_c import mj_geomDistance, mj_getState
@@ -60,8 +60,8 @@ from knifegrip.sim.paper_route import reorient_and_enclose, try_release
 from knifegrip.sim.pinch_strength import pinch_strength
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
 from knifegrip.sim.poses import TurnAbout, rotation_deg, still
-from knifegrip.sim.scene import Scene, warning_count
-from knifegrip.sim.shadow_hand import FINGER_JOINTS, HAND_JOINTS
+from knifegrip.world.scene import Scene, warning_count
+from knifegrip.world.shadow_hand import FINGER_JOINTS, HAND_JOINTS
 
 PHASES2 = ("wrap", "cage", "release", "reorient", "enclose", "tighten", "palm_seat", "rewrap", "lift", "present",
            "hold_present")
@@ -250,7 +250,7 @@ def _carried(p, rot, v, omega, palm, push, out) -> None:
 
 def _carried_pinch_tick(arm, carry, pinch, motors, ctrl, sim_ctrl) -> bool:
     """One tick of the arm and the carried pinch down to the motors, in one call: `_arm_tick`,
-    `_carried`, `_pinch_tick` and `_motor_ctrl` on their argument tuples (the classes'
+    `_carried`, `_pinch_tick` and `motor_ctrl` on their argument tuples (the classes'
     `tick_arguments`, `ctrl_arguments`; the pinch's command vectors are rows of `_carried`'s
     output), in the order of the separate calls, then `ctrl` into the simulation's (sim_ctrl).
     False, with only the arm's tick done, when its J_a J_a^T is singular."""
@@ -258,7 +258,7 @@ def _carried_pinch_tick(arm, carry, pinch, motors, ctrl, sim_ctrl) -> bool:
         return False
     _carried(*carry)
     _pinch_tick(*pinch)
-    _motor_ctrl(*motors)
+    motor_ctrl(*motors)
     for i in range(ctrl.shape[0]):
         sim_ctrl[i] = ctrl[i]
     return True

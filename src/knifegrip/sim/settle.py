@@ -14,8 +14,8 @@ import numpy as np
 
 from knifegrip.control.joint_hold import JointHold
 from knifegrip.geometry import handle_end, point_p0
-from knifegrip.sim.scene import FT_SITE, Scene, warning_count
-from knifegrip.sim.wiring import Wiring
+from knifegrip.world.scene import FT_SITE, Scene, warning_count
+from knifegrip.control.wiring import Wiring
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,8 @@
 """Ground truth read from the simulation for logging and metrics, never for control.
 
 The controllers see only `knifegrip.control.sensing`; the episode's judge may look at
-everything. Keeping the two apart is what makes the reported success honest.
+everything. Keeping the two apart is what makes the reported success honest. Both sum the
+contacts with the same loop (`knifegrip.world.contact_sums`).
 """
 
 from __future__ import annotations
@@ -10,7 +11,11 @@ import mujoco
 import numpy as np
 
 from knifegrip import jit
-from knifegrip.control.sensing import contact_force, contact_frame_forces
+from knifegrip.world.contact_sums import ON_KNIFE, SUM_COLUMNS, contact_frame_forces, contact_sums
+
+
+_HAND = 3
+"""The row of `ContactTruth.GROUPS` whose geoms `ContactTruth.hand_geoms` lists ("hand")."""
 
 
 class ContactTruth:
@@ -29,47 +34,25 @@ class ContactTruth:
                 self._group[g] = 1 if name == "rh_C_thdistal" else 2 if name == "rh_C_ffdistal" else 3
         self.hand_geoms: set[int] = set()
         self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
-        self._kernel = jit.compiled(_group_sums)
+        self._kernel = jit.compiled(contact_sums)
+        self._sums = np.zeros((len(self.GROUPS), SUM_COLUMNS))
         self._knife_table = model.geom_bodyid == knife_body
         self._others = np.zeros(0, dtype=np.int64)
 
     def forces(self, data: mujoco.MjData) -> np.ndarray:
         """(4, 3) world force on the knife from each group [N]; `hand_geoms` lists the other links touching."""
         self.hand_geoms = set()
-        sums = np.zeros((4, 3))
         if not data.ncon:
-            return sums
+            return np.zeros((len(self.GROUPS), 3))
         contacts = data.contact
         if len(self._others) < data.ncon:
             self._others = np.zeros(data.ncon, dtype=np.int64)
-        k = self._kernel(contacts.geom, contacts.frame, *contact_frame_forces(self._model, data, self._elliptic, contacts),
-                         self._group, self._knife_table, sums, self._others)
+        k = self._kernel(contacts.geom, contacts.frame, contacts.pos,
+                         *contact_frame_forces(self._model, data, self._elliptic, contacts), self._group,
+                         self._knife_table, ON_KNIFE, self._sums, _HAND, self._others)
         if k:
             self.hand_geoms = set(self._others[:k].tolist())
-        return sums
-
-
-def _group_sums(geom, frame, efc_force, efc_adr, dim, group_of, knife, sums, others) -> int:
-    """sums[group] += the force on the knife of each contact with a grouped geom, in contact
-    order; the other links' geoms touching it into others[:k] (k returned, repeats kept)."""
-    w = np.zeros(3)
-    k = 0
-    for i in range(geom.shape[0]):
-        g1, g2 = geom[i, 0], geom[i, 1]
-        if knife[g2] and group_of[g1] >= 0:
-            group, sign, other = group_of[g1], 1.0, g1
-        elif knife[g1] and group_of[g2] >= 0:
-            group, sign, other = group_of[g2], -1.0, g2
-        else:
-            continue
-        contact_force(frame[i], efc_force, efc_adr[i], dim[i], w)  # from geom1 on geom2
-        sums[group, 0] += sign * w[0]
-        sums[group, 1] += sign * w[1]
-        sums[group, 2] += sign * w[2]
-        if group == 3:
-            others[k] = other
-            k += 1
-    return k
+        return self._sums[:, :3].copy()
 
 
 __all__ = ["ContactTruth"]

@@ -46,7 +46,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from knifegrip.errors import KnifegripError
-from knifegrip.sim.collision import HAND_CONAFFINITY, HAND_CONTYPE
+from knifegrip.world.collision import HAND_CONAFFINITY, HAND_CONTYPE
 
 PREFIX = "rh_"
 """Name prefix of every element the hand adds to the scene."""
@@ -465,3 +465,9 @@ def add_shadow_hand(
         pairs=pairs,
         fingertips=FINGERTIPS,
     )
+
+
+def hand_collision_geoms(model: mujoco.MjModel) -> list[str]:
+    """Names of the Shadow Hand's collision geoms, in model order: each one has tactile sensing
+    (the rows of `Reading.tactile_*`)."""
+    return [model.geom(i).name for i in range(model.ngeom) if model.geom(i).name.startswith(f"{PREFIX}C_")]

@@ -1,4 +1,9 @@
-"""Connects a compiled scene to the control layer: sensor layout, private robot model, motors."""
+"""Connects a compiled scene to the control layer: sensor layout, private robot model, motors.
+
+It sits in control because what it builds is control's (the sensing boundary, the controller's
+private model) from the cell's description (`knifegrip.world`: the scene's names, the robot's
+joints, its motors); the phases and the sweeps take a `Wiring` and never the names.
+"""
 
 from __future__ import annotations
 
@@ -6,12 +11,12 @@ from dataclasses import dataclass
 
 import mujoco
 
-from knifegrip.control.actuation import ActuatorMap
+from knifegrip.world.motors import ActuatorMap
 from knifegrip.control.robot_model import RobotModel
 from knifegrip.control.sensing import SensorLayout, Sensors
-from knifegrip.sim.scene import FORCE_SENSOR, KNIFE_BODY, TORQUE_SENSOR, Scene
-from knifegrip.sim.shadow_hand import COUPLED_JOINTS, HAND_JOINTS
-from knifegrip.sim.ur10 import UR10_JOINTS
+from knifegrip.world.scene import FORCE_SENSOR, KNIFE_BODY, TORQUE_SENSOR, Scene
+from knifegrip.world.shadow_hand import COUPLED_JOINTS, HAND_JOINTS, hand_collision_geoms
+from knifegrip.world.ur10 import UR10_JOINTS
 
 
 @dataclass(frozen=True)
@@ -21,11 +26,6 @@ class Wiring:
     sensors: Sensors
     robot: RobotModel
     actuators: ActuatorMap
-
-
-def hand_collision_geoms(model: mujoco.MjModel) -> list[str]:
-    """Names of the Shadow Hand's collision geoms: each one has tactile sensing."""
-    return [model.geom(i).name for i in range(model.ngeom) if model.geom(i).name.startswith("rh_C_")]
 
 
 def wire(scene: Scene) -> Wiring:
@@ -47,3 +47,6 @@ def wire(scene: Scene) -> Wiring:
             model, arm_joints=UR10_JOINTS, hand_joints=HAND_JOINTS, coupled=COUPLED_JOINTS
         ),
     )
+
+
+__all__ = ["Wiring", "wire"]

@@ -15,15 +15,15 @@ import mujoco
 import numpy as np
 
 from knifegrip.geometry import KnifeSpec, handle_end, knife_solids, point_p0, resting_pose
-from knifegrip.sim import collision
-from knifegrip.sim.contact import (
+from knifegrip.world import collision
+from knifegrip.world.contact import (
     ContactSettings,
     apply_physics_options,
     configure_board_geom,
     configure_knife_geom,
 )
-from knifegrip.sim.shadow_hand import HAND_JOINTS, add_shadow_hand
-from knifegrip.sim.ur10 import UR10_JOINTS, add_ur10
+from knifegrip.world.shadow_hand import HAND_JOINTS, add_shadow_hand
+from knifegrip.world.ur10 import UR10_JOINTS, add_ur10
 
 TABLE_TOP_Z = 0.74
 """Height of the table top above the floor [m] (a kitchen counter is 0.85-0.95 m; a lab table 0.74 m)."""

@@ -1,4 +1,4 @@
-"""Joint torques to motor commands: the coupling of the hand and the drives' limits.
+"""The robot's motors: which joint each drives, its gear and its range, and the drives' command.
 
 Controllers think in joint torques: six for the arm and one for every one of the hand's 24
 joints (`HAND_JOINTS`). The simulation has 26 torque motors (6 UR10 + 20 hand, each named after
@@ -10,7 +10,11 @@ coordinates' generalised force V^T tau, so the J2 motor must deliver tau_J2 + ta
 
 `ActuatorMap.ctrl` then divides by the gear and clips to each motor's range, as the real
 drives would, and reports which motors saturated so an episode can measure the fraction of
-saturated commands. Index arrays are built once; a call is a handful of numpy operations.
+saturated commands. Index arrays are built once; a call is one compiled kernel (`motor_ctrl`).
+
+The map is part of the cell's description (world), not of control: the gear, the ranges and the
+drives' clipping are the hardware's, and every layer that reasons about the motors (the pinch's
+strength in mechanics, the controllers, the episode) reads the same map.
 """
 
 from __future__ import annotations
@@ -156,9 +160,9 @@ class ActuatorMap:
 
     def ctrl_arguments(self, arm_tau: np.ndarray, hand_tau: np.ndarray, ctrl: np.ndarray,
                        saturated: np.ndarray) -> tuple:
-        """The arguments of `_motor_ctrl`: `ctrl` as `ctrl` returns it into `ctrl` (nu,: zeros
+        """The arguments of `motor_ctrl`: `ctrl` as `ctrl` returns it into `ctrl` (nu,: zeros
         outside the map) and the mask into `saturated` (n_motors, bool), the torques not checked.
-        For a caller that runs `_motor_ctrl` inside its own kernel on buffers of these shapes."""
+        For a caller that runs `motor_ctrl` inside its own kernel on buffers of these shapes."""
         return (arm_tau, hand_tau, self.source, self.coupled_motor, self.coupled_source, self.scale, self.low,
                 self.high, self.motor_ids, ctrl, saturated)
 
@@ -176,17 +180,20 @@ class ActuatorMap:
 
     @property
     def _kernel(self):
-        """`_motor_ctrl`, compiled when the kernels are used (once per map)."""
+        """`motor_ctrl`, compiled when the kernels are used (once per map)."""
         kernel = self.__dict__.get("_compiled")
         if kernel is None:
-            kernel = jit.compiled(_motor_ctrl)
+            kernel = jit.compiled(motor_ctrl)
             object.__setattr__(self, "_compiled", kernel)  # a cache, not a field (frozen dataclass)
         return kernel
 
 
-def _motor_ctrl(arm_tau, hand_tau, source, coupled_motor, coupled_source, scale, low, high, motor_ids, ctrl,
-                saturated) -> None:
-    """ctrl[motor_ids] = clip(V^T tau * scale, low, high), NaN kept; saturated: clipped motors."""
+def motor_ctrl(arm_tau, hand_tau, source, coupled_motor, coupled_source, scale, low, high, motor_ids, ctrl,
+               saturated) -> None:
+    """ctrl[motor_ids] = clip(V^T tau * scale, low, high), NaN kept; saturated: clipped motors.
+
+    The kernel of `ActuatorMap.ctrl`, on the arguments of `ActuatorMap.ctrl_arguments` (torques
+    [N m], ctrl in the motors' units); public for callers that fuse it into their own kernel."""
     n_arm = arm_tau.shape[0]
     wanted = np.empty(source.shape[0])
     for k in range(source.shape[0]):
@@ -228,4 +235,4 @@ def _motor(model: mujoco.MjModel, name: str) -> int:
     return act
 
 
-__all__ = ["ActuatorMap"]
+__all__ = ["ActuatorMap", "motor_ctrl"]

@@ -33,7 +33,7 @@ import mujoco
 import numpy as np
 
 from knifegrip.errors import ParameterError
-from knifegrip.sim.collision import ARM_CONAFFINITY, ARM_CONTYPE
+from knifegrip.world.collision import ARM_CONAFFINITY, ARM_CONTYPE
 
 # --- published parameters --------------------------------------------------------------------
 
