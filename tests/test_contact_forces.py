@@ -10,10 +10,10 @@ from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 
 from knifegrip.errors import ParameterError
+from knifegrip.mechanics.contact_solve import cone_interval
 from knifegrip.mechanics.contact_forces import (
     ContactForceParams,
     ContactForceSolution,
-    _cone_interval,
     build_system,
     solve_contact_forces,
 )
@@ -249,7 +249,7 @@ def test_no_relative_spin_leaves_only_the_squeeze_free():
     ],
 )
 def test_cone_interval_exact_cases(a, b, expected):
-    lo, hi = _cone_interval(tuple(map(float, a)), tuple(map(float, b)), (0.0, 0.0, 1.0), 1.0)
+    lo, hi = cone_interval(tuple(map(float, a)), tuple(map(float, b)), (0.0, 0.0, 1.0), 1.0)
     if expected is None:
         assert not lo < hi
     else:

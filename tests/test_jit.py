@@ -12,7 +12,7 @@ import pytest
 
 from knifegrip import _kernels, jit
 from knifegrip.geometry import fixed_order as fo
-from knifegrip.mechanics import contact_forces as cf
+from knifegrip.mechanics import contact_solve as cs
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -111,7 +111,7 @@ def test_the_fixed_order_products_are_the_products():
 
 def test_the_compiled_force_solve_is_the_python_solve():
     rng = np.random.default_rng(5)
-    solve = _kernels.compile_tree(cf._solve)
+    solve = _kernels.compile_tree(cs.solve_packed)
     for trial in range(20_000):
         v = rng.standard_normal(21) * 0.1
         n1 = rng.standard_normal(3)
@@ -121,9 +121,9 @@ def test_the_compiled_force_solve_is_the_python_solve():
         q = rng.standard_normal((3, 3)) * 1e-3
         inp = (v[0:9].tolist() + n1.tolist() + n2.tolist() + v[9:15].tolist() + (q @ q.T).reshape(9).tolist()
                + [float(rng.choice([-1.0, 0.0, 1.0])), 0.2, 0.005, 9.81, 0.4, 0.1, float(trial % 2)])
-        expected = [0.0] * cf._N_OUT
-        got = np.zeros(cf._N_OUT)
-        assert solve(np.array(inp), got) == cf._solve(inp, expected)
+        expected = [0.0] * cs.N_OUT
+        got = np.zeros(cs.N_OUT)
+        assert solve(np.array(inp), got) == cs.solve_packed(inp, expected)
         assert got.tobytes() == np.array(expected).tobytes()
 
 
@@ -155,9 +155,9 @@ class _Checker:
 
     @staticmethod
     def _same(fn, args) -> bool:
-        if fn is cf._solve:  # the Python solve writes into a list
-            out = [0.0] * cf._N_OUT
-            got = np.zeros(cf._N_OUT)
+        if fn is cs.solve_packed:  # the Python solve writes into a list
+            out = [0.0] * cs.N_OUT
+            got = np.zeros(cs.N_OUT)
             ok = fn(args[0].tolist(), out) == _kernels.compile_tree(fn)(args[0].copy(), got)
             return ok and got.tobytes() == np.array(out).tobytes()
         return _same_result(fn, args)
@@ -183,7 +183,7 @@ def checked():
 
 
 KERNELS = ("_read", "evaluate_sensed_state", "_arm_tick", "_pinch_tick", "motor_ctrl", "contact_sums",
-           "_solve", "_turn_about_at", "_drift", "_tip", "_end_tick", "_board_gap", "_carried_pinch_tick",
+           "solve_packed", "_turn_about_at", "_drift", "_tip", "_end_tick", "_board_gap", "_carried_pinch_tick",
            "_pivot_log_row")
 """The kernels the default episode calls (phase 2's `_carried` runs inside `_carried_pinch_tick`)."""
 

@@ -9,7 +9,7 @@ import pytest
 from knifegrip.geometry import resolve_knife
 from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
 from knifegrip.sim.grasp_plan import PINCH_FAMILIES, placement_qpos
-from knifegrip.sim.pinch_strength import STRENGTH_MARGIN, pinch_strength
+from knifegrip.mechanics.pinch_strength import STRENGTH_MARGIN, pinch_strength
 from knifegrip.sim.pivot_episode import PivotSettings, _fingertip_points, run_pivot
 from knifegrip.world.scene import SceneConfig, compile_scene
 from knifegrip.control.wiring import wire

@@ -246,7 +246,7 @@ def test_the_lift_squeeze_keeps_the_friction_of_mu_one_up_to_the_thumbs_strength
     from types import SimpleNamespace
 
     import knifegrip.sim.power_grasp_episode as pge
-    from knifegrip.sim.pinch_strength import PinchStrength
+    from knifegrip.mechanics.pinch_strength import PinchStrength
 
     s = pge.GraspSettings()
     strength = {"force": 30.0}

@@ -21,12 +21,11 @@ from knifegrip.mechanics.squeeze_window import (
     SqueezeWindow,
     SqueezeWindowError,
     choose_squeeze,
-    pivot_path_samples,
     predicted_creep,
-    squeeze_lines,
     squeeze_window,
     with_upper_bound,
 )
+from knifegrip.mechanics.squeeze_lines import pivot_path_samples, squeeze_lines
 from knifegrip.planning.pivot_path import PivotPath, plan_pivot
 from knifegrip.planning.timing import quintic_array
 
@@ -219,7 +218,7 @@ def test_creep_matches_the_small_load_formula(chef):
 
 
 def test_creep_is_convex_in_inverse_squeeze(chef):
-    """The window search relies on it (see _Creep)."""
+    """The window search relies on it (see `Creep`)."""
     path, mass, inertia = chef
     params = ContactForceParams(mass=mass, mu=1.0, eta=0.02)
     y = np.linspace(0.05, 1.0, 20)  # F from 1 N to 20 N

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import mujoco
-
 from knifegrip.world.motors import ActuatorMap
 from knifegrip.control.robot_model import RobotModel
 from knifegrip.control.sensing import SensorLayout, Sensors

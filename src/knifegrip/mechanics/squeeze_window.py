@@ -42,16 +42,19 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
-from scipy.spatial.transform import Rotation
 
-from knifegrip.errors import KnifegripError, ParameterError
-from knifegrip.mechanics.contact_forces import (
-    ContactForceParams,
-    _cone_interval,  # the tested cone test of (3), shared rather than duplicated
+from knifegrip.errors import ParameterError
+from knifegrip.mechanics.contact_forces import ContactForceParams
+from knifegrip.mechanics.contact_solve import cone_interval  # the cone test of (3), shared
+from knifegrip.mechanics.creep import Creep, creep_interval
+from knifegrip.mechanics.squeeze_lines import (
+    PivotMotion,
+    SqueezeLines,
+    SqueezeWindowError,
+    pivot_path_samples,
+    relative_angle,
+    squeeze_lines,
 )
-from knifegrip.mechanics.retiming import PathSamples, solve_at
-from knifegrip.planning.pivot_path import PivotPath
 
 Array = NDArray[np.float64]
 
@@ -70,37 +73,6 @@ with the knife.
 
 CHOOSE_UNBOUNDED_FACTOR: float = 2.0
 """choose_squeeze returns this times f_min when nothing bounds F from above [1]."""
-
-# Creep search in y = 1/F [1/N]: y = 0 (F -> inf), then 1e-6 to 1e6 at 4 points a decade.
-_Y_MIN, _Y_MAX, _Y_SCAN = 1e-6, 1e6, 49
-_GOLDEN_STEPS = 60  # shrinks a scan bracket by 0.618^60, about 3e-13
-
-
-class SqueezeWindowError(KnifegripError):
-    """No squeeze is admissible, or the squeeze does not parameterise the forces of (3)."""
-
-
-@dataclass(frozen=True)
-class SqueezeLines:
-    """Forces of eq. (3), affine in the thumb's normal force F, at N samples (read-only arrays).
-
-    Attributes:
-        t: sample times [s], shape (N,).
-        a: forces (f0, f1, f2) at F = 0 [N], shape (N, 7).
-        b: their change per newton of F [1], shape (N, 7); ``b[:, 1:4] . n1 = 1``.
-        n1, n2: inward handle normals at p1, p2 [1], shape (N, 3).
-    """
-
-    t: Array
-    a: Array
-    b: Array
-    n1: Array
-    n2: Array
-
-    def forces(self, squeeze: float) -> Array:
-        """(f0, f1, f2) at every sample for the thumb normal force ``squeeze`` [N], shape (N, 7)."""
-        return self.a + squeeze * self.b
-
 
 @dataclass(frozen=True)
 class SqueezeWindow:
@@ -160,197 +132,6 @@ class SqueezeWindow:
         return self.feasible and self.f_min <= f <= self.f_max
 
 
-# --------------------------------------------------------------------------- path and lines
-
-
-def pivot_path_samples(path: PivotPath, t: ArrayLike, *, inertia: ArrayLike,
-                       normals: tuple[ArrayLike, ArrayLike] | None = None) -> PathSamples:
-    """The pivot path as the samples the solver of (3) takes, at times ``t`` in [0, duration].
-
-    r_i = p_i - c, n_i = R n_i,k with the handle's inward normals ``normals`` (knife frame), or
-    n1 = (p2 - p1)/|p2 - p1| = -n2 along the pinch line without them, Q = R I R^T. The relative spin about n2 is 0
-    before t1 (the hand turns with the knife, II-F) and omega . n2 from t1 on (the hand only
-    translates). At the rest ends of K1 -> K2 it takes the segment's sign, with the smallest
-    float as magnitude: the contacts are at their torsional limit as soon as the turn starts.
-
-    Args:
-        path: the planned pivot.
-        t: sample times [s], shape (N,).
-        inertia: inertia about c in the knife frame [kg m^2], shape (3, 3).
-        normals: the handle's inward unit normals at p1 and p2 in the knife frame, shape (3,)
-            each; on an elliptic handle they lean off the pinch line, which loads one pad more.
-
-    Raises:
-        ParameterError: times not 1-D or outside [0, duration], or inertia not a finite 3x3.
-    """
-    times = np.asarray(t, dtype=float)
-    if times.ndim != 1 or times.size == 0:
-        raise ParameterError(f"t must have shape (N,) with N >= 1, got {times.shape}.")
-    if not (np.all(np.isfinite(times)) and times.min() >= 0.0 and times.max() <= path.duration):
-        raise ParameterError(f"t must lie in [0, {path.duration:g}] s.")
-    body_inertia = np.asarray(inertia, dtype=float)
-    if body_inertia.shape != (3, 3) or not np.all(np.isfinite(body_inertia)):
-        raise ParameterError(
-            f"inertia must be a finite 3x3 matrix, got shape {body_inertia.shape}."
-        )
-    s = path.sample_many(times)
-    span = s.p1 - s.p2
-    u = span / np.linalg.norm(span, axis=1, keepdims=True)  # l from p2 to p1, = n2
-    spin = np.einsum("ij,ij->i", s.omega, u)
-    mid = path.sample_many([path.t1 + 0.5 * path.t12])
-    sign = math.copysign(1.0, float(mid.omega[0] @ (mid.p1 - mid.p2)[0]))
-    spin = np.where(spin == 0.0, sign * np.finfo(float).tiny, spin)
-    if normals is None:
-        n1, n2 = -u, u
-    else:
-        n1_k, n2_k = (np.asarray(n, dtype=float) for n in normals)
-        if n1_k.shape != (3,) or n2_k.shape != (3,) or not (np.all(np.isfinite(n1_k)) and np.all(np.isfinite(n2_k))):
-            raise ParameterError("normals must be two finite 3-vectors.")
-        n1 = s.R @ (n1_k / np.linalg.norm(n1_k))
-        n2 = s.R @ (n2_k / np.linalg.norm(n2_k))
-    return PathSamples(
-        t=times,
-        r0=s.p0 - s.c,
-        r1=s.p1 - s.c,
-        r2=s.p2 - s.c,
-        n1=n1,
-        n2=n2,
-        Q=s.R @ body_inertia @ np.transpose(s.R, (0, 2, 1)),
-        omega=s.omega,
-        omega_dot=s.omega_dot,
-        relative_spin=np.where(times >= path.t1, spin, 0.0),
-    )
-
-
-def squeeze_lines(params: ContactForceParams, samples: PathSamples) -> SqueezeLines:
-    """The solution line of (3) at every sample, parameterised by the thumb's normal force.
-
-    Raises:
-        SqueezeWindowError: (3) is rank-deficient at a sample, or its solution line leaves the
-            thumb's normal force unchanged (then F cannot select a solution).
-    """
-    n = len(samples)
-    a = np.empty((n, 7))
-    b = np.empty((n, 7))
-    for i in range(n):
-        sol = solve_at(params, samples, i)
-        if sol.limiting == ("rank",):
-            raise SqueezeWindowError(f"At t = {samples.t[i]:.4g} s: {sol.reason}")
-        alpha = float(sol.f_star[1:4] @ samples.n1[i])
-        beta = float(sol.f_hat[1:4] @ samples.n1[i])
-        if not abs(beta) > 1e-9:  # f_hat is a unit vector, so this is a relative test
-            raise SqueezeWindowError(
-                f"At t = {samples.t[i]:.4g} s the solution line of (3) keeps the thumb's normal "
-                f"force at {alpha:.4g} N, so a squeeze cannot select the forces."
-            )
-        b[i] = sol.f_hat / beta
-        a[i] = sol.f_star - alpha * b[i]
-    a.flags.writeable = False
-    b.flags.writeable = False
-    return SqueezeLines(t=samples.t, a=a, b=b, n1=samples.n1, n2=samples.n2)
-
-
-def _relative_angle(path: PivotPath, t: Array) -> Array:
-    """Angle the knife has turned relative to the hand since K1 [rad] (the hand does not turn)."""
-    R = path.sample_many(t).R
-    return Rotation.from_matrix(R @ path.R1.T).magnitude()
-
-
-# --------------------------------------------------------------------------- creep
-
-
-class _Creep:
-    """Creep [m] of the worse pad over K1 -> K2, as a function of y = 1/F [1/N].
-
-    A pad's load ratio s = |f_t| / (mu f_n) does not change when its force is scaled, so it is
-    evaluated on the forces per newton of squeeze, ``a y + b``; y = 0 is the limit F -> inf.
-    Both pads' normal forces equal F in K1 -> K2, so s is the norm of an affine function of y
-    over a constant, hence convex in y. The creep rate s / sqrt(1 - s^2) is convex and
-    increasing in s; integrals and maxima keep convexity. So creep is convex in y, and
-    {creep <= margin} is one interval of F.
-    """
-
-    def __init__(self, lines: SqueezeLines, psi: Array, params: ContactForceParams, gain: float):
-        self._a = lines.a
-        self._b = lines.b
-        self._pads = ((slice(1, 4), lines.n1), (slice(4, 7), lines.n2))
-        self._dpsi = np.diff(psi)
-        self._mu = params.mu
-        self._scale = gain * params.eta / params.mu
-
-    def __call__(self, y: float) -> float:
-        x = self._a * y + self._b
-        worst = 0.0
-        for cols, n in self._pads:
-            fi = x[:, cols]
-            normal = np.einsum("ij,ij->i", fi, n)
-            if not np.all(normal > 0.0):
-                return math.inf  # a pad lifts off
-            s = np.linalg.norm(fi - normal[:, None] * n, axis=1) / (self._mu * normal)
-            if not np.all(s < 1.0):
-                return math.inf  # sliding outright: the handle leaves the pinch
-            rate = s / np.sqrt(1.0 - s * s)  # creep per radian, in units of eta / mu
-            worst = max(worst, float(np.sum(0.5 * (rate[1:] + rate[:-1]) * self._dpsi)))
-        return self._scale * worst
-
-    def at(self, f: float) -> float:
-        """Creep at squeeze f > 0 [N]."""
-        return self(1.0 / f)
-
-
-def _crossing(creep: _Creep, margin: float, inside: float, outside: float) -> float:
-    """The y between inside (creep <= margin) and outside (creep > margin) where creep = margin.
-
-    First, bisection moves ``outside`` off infinite creep, which Brent's method cannot use.
-    """
-    while math.isinf(creep(outside)):
-        mid = 0.5 * (inside + outside)
-        if mid in (inside, outside):
-            return inside
-        if creep(mid) <= margin:
-            inside = mid
-        else:
-            outside = mid
-    lo, hi = sorted((inside, outside))
-    return float(brentq(lambda y: creep(y) - margin, lo, hi, xtol=1e-15, rtol=1e-13))
-
-
-def _creep_interval(creep: _Creep, margin: float) -> tuple[float, float, float]:
-    """(F_lo, F_hi, least creep): creep(F) <= margin exactly for F in [F_lo, F_hi] [N, N, m].
-
-    Creep is convex in y = 1/F (see _Creep), so a coarse log scan and a golden-section search
-    find its least value, with one crossing on each side. Empty: (inf, inf, least creep).
-    """
-    grid = np.concatenate(([0.0], np.logspace(math.log10(_Y_MIN), math.log10(_Y_MAX), _Y_SCAN)))
-    values = [creep(float(y)) for y in grid]
-    k = int(np.argmin(values))
-    if math.isinf(values[k]):
-        return math.inf, math.inf, math.inf
-    lo, hi = float(grid[max(k - 1, 0)]), float(grid[min(k + 1, len(grid) - 1)])
-    y_best, c_best = float(grid[k]), values[k]
-    ratio = (math.sqrt(5.0) - 1.0) / 2.0
-    x1, x2 = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
-    c1, c2 = creep(x1), creep(x2)
-    for _ in range(_GOLDEN_STEPS):  # "<=" sends a tie of two infinities toward small y
-        if c1 <= c2:
-            hi, x2, c2 = x2, x1, c1
-            x1 = hi - ratio * (hi - lo)
-            c1 = creep(x1)
-        else:
-            lo, x1, c1 = x1, x2, c2
-            x2 = lo + ratio * (hi - lo)
-            c2 = creep(x2)
-    for y, c in ((x1, c1), (x2, c2)):
-        if c < c_best:
-            y_best, c_best = y, c
-    if c_best > margin:
-        return math.inf, math.inf, c_best
-    beyond = [float(y) for y, c in zip(grid, values) if y > y_best and c > margin]
-    f_lo = 1.0 / _crossing(creep, margin, y_best, beyond[0]) if beyond else 0.0
-    f_hi = math.inf if values[0] <= margin else 1.0 / _crossing(creep, margin, y_best, 0.0)
-    return f_lo, f_hi, c_best
-
-
 # --------------------------------------------------------------------------- board and cones
 
 
@@ -393,7 +174,7 @@ def _cone_bounds(lines: SqueezeLines, mu_eff: float) -> tuple[_Bounds, tuple[flo
         pads = (("thumb", slice(1, 4), lines.n1[i]), ("index", slice(4, 7), lines.n2[i]))
         for pad, cols, n in pads:
             # a + F b along the line is in the cone for F in this interval.
-            lo, hi = _cone_interval(
+            lo, hi = cone_interval(
                 tuple(lines.a[i, cols].tolist()),
                 tuple(lines.b[i, cols].tolist()),
                 tuple(n.tolist()),
@@ -418,7 +199,7 @@ def _check_samples(samples: int) -> None:
         raise ParameterError(f"samples = {samples!r} must be an integer >= 3.")
 
 
-def _phase_times(path: PivotPath, samples: int) -> tuple[Array, Array]:
+def _phase_times(path: PivotMotion, samples: int) -> tuple[Array, Array]:
     """Sample times of K0 -> K1 (t < t1) and of K1 -> K2 (t1 <= t <= duration) [s]."""
     return (
         np.linspace(0.0, path.t1, samples, endpoint=False),
@@ -428,7 +209,7 @@ def _phase_times(path: PivotPath, samples: int) -> tuple[Array, Array]:
 
 def squeeze_window(
     params: ContactForceParams,
-    path: PivotPath,
+    path: PivotMotion,
     *,
     inertia: ArrayLike,
     edge_margin: float,
@@ -479,9 +260,9 @@ def squeeze_window(
     cone_a, empty_a = _cone_bounds(approach, mu_eff)
     cone_p, empty_p = _cone_bounds(pivot, mu_eff)
     cone = cone_a.meet(cone_p)
-    psi = _relative_angle(path, t_pivot)
-    creep = _Creep(pivot, psi, params, creep_gain)
-    creep_lo, creep_hi, least = _creep_interval(creep, edge_margin)
+    psi = relative_angle(path, t_pivot)
+    creep = Creep(pivot, psi, params, creep_gain)
+    creep_lo, creep_hi, least = creep_interval(creep, edge_margin)
 
     lowers = {"cone": cone.lo, "creep": creep_lo, "f0": f0.lo}
     uppers = {"f0": f0.hi, "cone": cone.hi, "creep": creep_hi}
@@ -524,7 +305,7 @@ def _reason(
     w: SqueezeWindow,
     cone: _Bounds,
     f0: _Bounds,
-    creep: _Creep,
+    creep: Creep,
     cone_empty: tuple[float, str] | None,
     mu_eff: float,
 ) -> str:
@@ -611,7 +392,7 @@ def choose_squeeze(window: SqueezeWindow) -> float:
 
 def predicted_creep(
     params: ContactForceParams,
-    path: PivotPath,
+    path: PivotMotion,
     squeeze: float,
     *,
     inertia: ArrayLike,
@@ -632,4 +413,17 @@ def predicted_creep(
     _check_samples(samples)
     _, t_pivot = _phase_times(path, samples)
     lines = squeeze_lines(params, pivot_path_samples(path, t_pivot, inertia=inertia))
-    return _Creep(lines, _relative_angle(path, t_pivot), params, creep_gain).at(float(squeeze))
+    return Creep(lines, relative_angle(path, t_pivot), params, creep_gain).at(float(squeeze))
+
+
+__all__ = [
+    "CHOOSE_UNBOUNDED_FACTOR",
+    "DEFAULT_CREEP_GAIN",
+    "F0_MARGIN_FRACTION",
+    "SqueezeWindow",
+    "SqueezeWindowError",
+    "choose_squeeze",
+    "predicted_creep",
+    "squeeze_window",
+    "with_upper_bound",
+]

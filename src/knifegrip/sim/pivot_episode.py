@@ -44,7 +44,7 @@ from knifegrip.planning.pivot_path import PivotPath, plan_pivot
 from knifegrip.planning.timing import quintic_profile
 from knifegrip.sim.episode_log import EpisodeLog
 from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, plan_grasp_in_families, with_approach
-from knifegrip.sim.pinch_strength import PinchStrength, pinch_strength
+from knifegrip.mechanics.pinch_strength import PinchStrength, pinch_strength
 from knifegrip.sim.placement import Placement, cap_point
 from knifegrip.world.scene import Scene, warning_count
 from knifegrip.world.fingertip import FingertipPoint

@@ -57,7 +57,7 @@ from knifegrip.sim.grasp_log import GraspLog
 from knifegrip.sim.grasp_metrics import HOLDING_TICKS, LEFT_HAND_TICKS, links_holding, power_grasp_shape
 from knifegrip.sim.palm_seat import seat
 from knifegrip.sim.paper_route import reorient_and_enclose, try_release
-from knifegrip.sim.pinch_strength import pinch_strength
+from knifegrip.mechanics.pinch_strength import pinch_strength
 from knifegrip.sim.pivot_episode import PhaseRecord, PivotRun, TickObserver
 from knifegrip.sim.poses import TurnAbout, rotation_deg, still
 from knifegrip.world.scene import Scene, warning_count
