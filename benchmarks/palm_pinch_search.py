@@ -53,15 +53,15 @@ import time
 import numpy as np
 
 from knifegrip.geometry import BUILTIN_KNIVES, handle_end, resolve_knife
-from knifegrip.sim.grasp_plan import (
+from knifegrip.planning.grasp_plan import (
     MIN_REACH,
     _problem,
     level_pinch,
     palm_rotation_for,
     placement_qpos,
 )
-from knifegrip.sim.pivot_geometry import PivotGeometryChecker, _turned
-from knifegrip.sim.placement import NOMINAL_FINGERS, PLACEMENT_JOINTS, PlacementSolver
+from knifegrip.planning.pivot_geometry import PivotGeometryChecker, _turned
+from knifegrip.planning.placement import NOMINAL_FINGERS, PLACEMENT_JOINTS, PlacementSolver
 from knifegrip.world.scene import SceneConfig, compile_scene
 
 POSTURES = {
@@ -290,7 +290,7 @@ def pinch_bound(width: float = 0.024, starts: int = 40, seed: int = 1, out=sys.s
     import mujoco
     from scipy.optimize import minimize
 
-    from knifegrip.sim.placement import CAP_PHI_RANGE, CAP_THETA_RANGE, cap_point
+    from knifegrip.planning.placement import CAP_PHI_RANGE, CAP_THETA_RANGE, cap_point
     from knifegrip.world.shadow_hand import FINGERTIPS
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))

@@ -19,7 +19,7 @@ import collections
 import sys
 
 PLANNING = ("plan_grasp", "squeeze_window", "plan_pivot", "ArmController.__init__", "PinchController.__init__",
-            "wire ", "_fingertip_points", "_max_probe_motion", "mass_properties", "point_p0", "handle_end",
+            "wire ", "fingertip_points", "_max_probe_motion", "mass_properties", "point_p0", "handle_end",
             "ContactTruth.__init__", "EpisodeLog.__init__", "make_data", "GraspEpisode.__init__", "compile_tree",
             "_compile_for_args")
 COMPONENTS = (  # (component, frame prefixes), checked in order

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from knifegrip.geometry import BUILTIN_KNIVES, choose_pinch_pair, pinch_at, resolve_knife
-from knifegrip.sim.grasp_plan import MIN_BOARD_CLEARANCE, MIN_KNIFE_CLEARANCE, MIN_REACH, plan_grasp
-from knifegrip.sim.placement import NORMAL_TOLERANCE, POSITION_TOLERANCE
+from knifegrip.planning.grasp_plan import MIN_BOARD_CLEARANCE, MIN_KNIFE_CLEARANCE, MIN_REACH, plan_grasp
+from knifegrip.planning.placement import NORMAL_TOLERANCE, POSITION_TOLERANCE
 from knifegrip.world.scene import SceneConfig, compile_scene
 
 
@@ -44,7 +44,7 @@ def test_plan_meets_the_contact_equations_and_the_phase_two_checks(yaw):
 
 
 def test_a_deferred_approach_is_the_approach_the_full_plan_solves():
-    from knifegrip.sim.grasp_plan import with_approach
+    from knifegrip.planning.grasp_plan import with_approach
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
     data = scene.make_data()
@@ -109,7 +109,7 @@ def test_a_box_handle_has_no_pinch_pair():
 
 
 def test_a_cradle_pinch_moves_both_contacts_down_the_section_from_the_level_pinch():
-    from knifegrip.sim.grasp_plan import cradle_pinch, level_pinch
+    from knifegrip.planning.grasp_plan import cradle_pinch, level_pinch
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
     data = scene.make_data()

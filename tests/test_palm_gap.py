@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from knifegrip.geometry import resolve_knife
-from knifegrip.sim.grasp_plan import (
+from knifegrip.planning.grasp_plan import (
     BEHIND_HEEL_CANDIDATES,
     LINE_IN_PALM,
     PINCH_FAMILIES,
@@ -13,7 +13,7 @@ from knifegrip.sim.grasp_plan import (
     palm_rotation_for,
     plan_grasp,
 )
-from knifegrip.sim.placement import NOMINAL_FINGERS
+from knifegrip.planning.placement import NOMINAL_FINGERS
 from knifegrip.world.scene import SceneConfig, compile_scene
 
 
@@ -55,8 +55,8 @@ def test_palm_measures_agree_with_a_direct_distance(chef):
     import mujoco
 
     from knifegrip.geometry import handle_end
-    from knifegrip.sim.grasp_plan import placement_qpos
-    from knifegrip.sim.pivot_geometry import PivotGeometryChecker, _turned
+    from knifegrip.planning.grasp_plan import placement_qpos
+    from knifegrip.planning.pivot_geometry import PivotGeometryChecker, _turned
 
     checker = PivotGeometryChecker(scene.model)
     g = plan.geometry

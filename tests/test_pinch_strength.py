@@ -8,9 +8,10 @@ import pytest
 
 from knifegrip.geometry import resolve_knife
 from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
-from knifegrip.sim.grasp_plan import PINCH_FAMILIES, placement_qpos
+from knifegrip.planning.grasp_plan import PINCH_FAMILIES, placement_qpos
 from knifegrip.mechanics.pinch_strength import STRENGTH_MARGIN, pinch_strength
-from knifegrip.sim.pivot_episode import PivotSettings, _fingertip_points, run_pivot
+from knifegrip.planning.pinch_plan import fingertip_points
+from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
 from knifegrip.world.scene import SceneConfig, compile_scene
 from knifegrip.control.wiring import wire
 
@@ -25,7 +26,7 @@ def test_at_the_strength_the_binding_motor_is_at_its_margin_and_no_other_beyond(
     scene, run = cleaver
     model, wiring, plan = scene.model, wire(scene), run.plan
     qpos = placement_qpos(scene, model.qpos0.copy(), plan.grasp)
-    thumb, index = _fingertip_points(scene, wiring, plan.grasp)
+    thumb, index = fingertip_points(scene, plan.grasp)
     rot = run.log.R[0]
     tips = (("thumb", thumb, rot @ plan.pinch.n1), ("index", index, rot @ plan.pinch.n2))
     strength = pinch_strength(model, qpos, tips, wiring.sensors.layout.hand_dof, wiring.actuators)

@@ -5,7 +5,7 @@ import pytest
 
 from knifegrip.geometry import resolve_knife
 from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
-from knifegrip.sim.grasp_plan import PINCH_FAMILIES
+from knifegrip.planning.grasp_plan import PINCH_FAMILIES
 from knifegrip.sim.pivot_episode import PHASES, PivotSettings, run_pivot
 from knifegrip.world.scene import SceneConfig, compile_scene
 
@@ -197,7 +197,7 @@ def test_the_chef_at_low_friction_pivots_in_a_cradle_pinch():
     # forced at 6.5 N the index crept 2.8 mm up the handle and slid off at psi = 14 deg). Both
     # contacts lower on the section open the window, and the pivot meets every invariant in it.
     from knifegrip.world.contact import ContactSettings
-    from knifegrip.sim.pivot_episode import MIN_WINDOW_RATIO
+    from knifegrip.planning.pinch_plan import MIN_WINDOW_RATIO
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef"), contact=ContactSettings(mu=0.5)))
     run = run_pivot(scene, PivotSettings())

@@ -343,7 +343,7 @@ def _placement_case(scene, run) -> Callable[[], object]:
     """The grasp posture's `PlacementSolver.solve`, from the knife pose the plan saw."""
     from knifegrip.geometry import mass_properties  # noqa: PLC0415
     from knifegrip.sim.pivot_episode import PHASES  # noqa: PLC0415
-    from knifegrip.sim.placement import PlacementSolver  # noqa: PLC0415
+    from knifegrip.planning.placement import PlacementSolver  # noqa: PLC0415
     from knifegrip.world.ur10 import UR10_JOINTS  # noqa: PLC0415
 
     log, plan = run.log, run.plan

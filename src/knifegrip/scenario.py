@@ -167,7 +167,7 @@ class PivotScenario(_Section):
     seat_deg: Annotated[float, Field(ge=0, le=5)] = _PIVOT.seat_deg
     """How much further the pivot turns after the hand first feels the handle, before it freezes [deg]."""
     pinch_family: Literal["auto", "palm", "fingers"] = "auto"
-    """Where the pivot leaves the handle (`knifegrip.sim.grasp_plan.PINCH_FAMILIES`): on the
+    """Where the pivot leaves the handle (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`): on the
     palm or its little-finger edge ("palm"), under the proximal phalanges of fingers 3-5
     ("fingers", the only one up to session 6), or "palm" where a pinch of it fits and else
     "fingers" ("auto")."""

@@ -18,7 +18,7 @@ from scipy.spatial.transform import Rotation
 from knifegrip.control.tip_hold import TipChain, TipHold
 from knifegrip.planning.power_grasp import aligned_palm_rotation
 from knifegrip.sim.grasp_metrics import HOLDING_TICKS, LEFT_HAND_TICKS, links_holding, power_grasp_shape
-from knifegrip.sim.pivot_geometry import WRAP_FINGERS
+from knifegrip.planning.pivot_geometry import WRAP_FINGERS
 from knifegrip.sim.poses import TurnAbout, rotation_deg, still
 from knifegrip.world.shadow_hand import FINGER_JOINTS, HAND_JOINTS
 

@@ -34,36 +34,20 @@ from knifegrip.control.arm_controller import ArmController, ArmControllerConfig,
 from knifegrip.control.finger_controller import FingerCommand, FingerGains, PinchController
 from knifegrip.control.joint_hold import JointHold
 from knifegrip.control.sensing import Reading
-from knifegrip.geometry import handle_end, mass_properties, pivot_point_candidates, point_p0
-from knifegrip.geometry import KnifeSpec, Pinch
+from knifegrip.geometry import handle_end, mass_properties, point_p0
 from knifegrip.geometry.vec3 import cross3
 from knifegrip.mechanics.contact_forces import ContactForceParams, solve_contact_forces
-from knifegrip.mechanics.squeeze_window import SqueezeWindow, choose_squeeze, squeeze_window, with_upper_bound
-from knifegrip.planning.pivot_point import choose_pivot_point
 from knifegrip.planning.pivot_path import PivotPath, plan_pivot
 from knifegrip.planning.timing import quintic_profile
 from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, plan_grasp_in_families, with_approach
-from knifegrip.mechanics.pinch_strength import PinchStrength, pinch_strength
-from knifegrip.sim.placement import Placement, cap_point
+from knifegrip.planning.grasp_plan import GraspPlan, GraspPlanError
+from knifegrip.planning.pinch_plan import PinchPlanSettings, SqueezeRefusal, plan_pinch, squeeze_of
 from knifegrip.world.scene import Scene, warning_count
-from knifegrip.world.fingertip import FingertipPoint
-from knifegrip.world.shadow_hand import FINGER_JOINTS, HAND_JOINTS
 from knifegrip.sim.truth import ContactTruth
 from knifegrip.control.wiring import Wiring, wire
 
 TOUCH_FORCE = 0.05
 """Tactile normal force on a non-pinching hand link that ends the pivot [N]."""
-MIN_WINDOW_RATIO = 1.25
-"""Least F_max / F_min of a squeeze window the episode attempts: the thumb's normal force tracks
-its target with 5-11 % rms error (chef, bread, utility), so the chosen squeeze (the geometric
-mean) must have ~12 % to spare on both sides (chef, mu = 0.5: 7.31-8.38 N, dropped)."""
-CRADLE_LOWERING_DEG: tuple[tuple[float, float], ...] = tuple(
-    (spine, edge) for spine in (0.0, 4.0, 8.0) for edge in (4.0, 6.0, 8.0, 10.0))
-"""(d_spine, d_edge) [deg]: how far down the handle's section the cradle fallback moves the
-spine-side and edge-side contacts from the level pinch (`grasp_plan.cradle_pinch`). Chef,
-μ = 0.5: the level pinch's window is empty (creep 9.32 N > board 7.2 N); (4°, 6°) gives
-5.18-6.75 N, and phase 1 and phase 2 pass at its geometric mean, 5.92 N (docs/decisions.md)."""
 STOP_SETTLE = 0.1
 """Time the frozen pivot target is held before the hold phase starts [s]."""
 SEARCH_EXTRA_DEG = 2.5
@@ -120,7 +104,7 @@ class PivotSettings:
     """How far past the handle's first touch of the hand the path goes [deg]."""
     behind_heel_fraction: float | None = None
     pinch_families: tuple[str, ...] = ("palm", "fingers")
-    """The pinch families the planner tries, in order (`knifegrip.sim.grasp_plan.PINCH_FAMILIES`)."""
+    """The pinch families the planner tries, in order (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`)."""
     plan_options: Mapping[str, Any] | None = None
     """Keywords for `plan_grasp` (one pinch family: line_in_palm, point_in_palm, posture,
     candidates, max_palm_gap, align_line) in place of `pinch_families`; None: those."""
@@ -152,6 +136,14 @@ class PivotSettings:
     the bread and the cleaver lost the knife in phase 2's present. Session 5 tried 0.3° and 0.6°
     with the arm's old K_d = 20 and dropped them, because the slip grew past 5 mm
     (docs/decisions.md)."""
+
+    def pinch_plan(self) -> PinchPlanSettings:
+        """What the pinch plan reads of these settings (`knifegrip.planning.pinch_plan`)."""
+        return PinchPlanSettings(phi_deg=self.phi_deg, corner_phi_deg=self.corner_phi_deg,
+                                 psi_overshoot_deg=self.psi_overshoot_deg,
+                                 behind_heel_fraction=self.behind_heel_fraction, pinch_families=self.pinch_families,
+                                 plan_options=self.plan_options, t01=self.timing.t01, t12=self.timing.t12,
+                                 cradle_fallback=self.cradle_fallback)
 
 
 @dataclass
@@ -211,24 +203,6 @@ class _JointTracker:
         return arm, hand_tau
 
 
-def _fingertip_points(scene: Scene, wiring: Wiring, placement: Placement) -> tuple[FingertipPoint, FingertipPoint]:
-    model = scene.model
-    hand_index = {name: k for k, name in enumerate(HAND_JOINTS)}
-    tactile = {model.geom(int(g)).name: k for k, g in enumerate(wiring.sensors.layout.tactile_geoms)}
-    tips = []
-    for k, finger in enumerate(("th", "ff")):
-        local, _ = cap_point(finger, *placement.cap_angles[k])
-        tips.append(
-            FingertipPoint(
-                body_id=model.body(f"rh_{finger}distal").id,
-                local_point=local,
-                hand_columns=np.array([hand_index[j] for j in FINGER_JOINTS[finger]]),
-                tactile_slot=tactile[f"rh_C_{finger}distal"],
-            )
-        )
-    return tips[0], tips[1]
-
-
 def _pinch_forces(reading: Reading, pinch: PinchController) -> tuple[float, float]:
     """The normal forces the thumb's and the index's tactile pads feel [N]."""
     return tuple(float(reading.tactile_normal_force[f.tactile_slot]) for f in (pinch.thumb, pinch.index))
@@ -256,92 +230,6 @@ def _log_angles(log: EpisodeLog, pivoted: np.ndarray, past_k1: np.ndarray, palm_
         log.pivot_angle_des[k] = float(v @ x_w)
     for k, v in zip(ran, _rotvecs([palm_rot_err[k] for k in ran])):
         log.palm_rot_err[k] = np.linalg.norm(v)
-
-
-@dataclass(frozen=True)
-class _PinchPlan:
-    """A planned pinch with its pivot and squeeze window, before anything moves."""
-
-    plan: GraspPlan
-    psi: float
-    """The pivot's planned turn K1 -> K2, past the first touch by `psi_overshoot_deg` [rad]."""
-    point_k: np.ndarray
-    path: PivotPath
-    phi: float
-    window: SqueezeWindow
-    strength: PinchStrength
-    thumb: FingertipPoint
-    index: FingertipPoint
-
-
-def _attemptable(window: SqueezeWindow) -> bool:
-    """Whether the episode attempts a pivot in `window` (open and at least MIN_WINDOW_RATIO wide)."""
-    return window.feasible and window.f_max >= MIN_WINDOW_RATIO * window.f_min
-
-
-def _plan_pinch(scene: Scene, wiring: Wiring, params: ContactForceParams, settings: PivotSettings,
-                k_pos: np.ndarray, k_rot: np.ndarray, home_qpos: np.ndarray, arm_q: np.ndarray,
-                cradle: tuple[float, float] | None = None, approach: bool = True) -> _PinchPlan:
-    """The pinch, its pivot path and squeeze window for a knife seen at (k_pos, k_rot)
-    (`approach=False`: without the approach postures, `plan_grasp`).
-
-    Raises:
-        GraspPlanError: no pinch passes the planner's kinematic checks.
-    """
-    spec, timing = scene.config.knife, settings.timing
-    mp = mass_properties(spec)
-    plan = plan_grasp_in_families(
-        scene, k_pos, k_rot, home_qpos, arm_q, settings.pinch_families,
-        behind_heel_fraction=settings.behind_heel_fraction,
-        options=None if settings.plan_options is None else dict(settings.plan_options), cradle=cradle,
-        approach=approach)
-    # Drive the pivot a little past the first touch so the handle seats on the hand.
-    psi = plan.geometry.psi + np.radians(settings.psi_overshoot_deg)
-    n1_k, n2_k = plan.pinch.n1, plan.pinch.n2
-    # The point it pivots about: a square tip's front edge tilts onto one corner.
-    point_k, path, pivot_phi = choose_pivot_point(
-        pivot_point_candidates(spec), k_rot, k_pos, mp.com, plan.pinch.p1, plan.pinch.p2,
-        phi=np.radians(settings.phi_deg), psi=psi, t01=timing.t01, t12=timing.t12,
-        corner_phi=np.radians(settings.corner_phi_deg))
-    sw = squeeze_window(params, path, inertia=mp.inertia, edge_margin=_edge_margin(spec, plan.pinch),
-                        normals=(n1_k, n2_k))
-    # ... and the hand: a squeeze its motors cannot press is no squeeze at all.
-    thumb, index = _fingertip_points(scene, wiring, plan.grasp)
-    strength = pinch_strength(scene.model, placement_qpos(scene, home_qpos, plan.grasp),
-                              (("thumb", thumb, k_rot @ n1_k), ("index", index, k_rot @ n2_k)),
-                              wiring.sensors.layout.hand_dof, wiring.actuators)
-    sw = with_upper_bound(sw, strength.force, "strength", strength.reason())
-    return _PinchPlan(plan, psi, point_k, path, pivot_phi, sw, strength, thumb, index)
-
-
-def _cradle_fallback(scene: Scene, wiring: Wiring, params: ContactForceParams, settings: PivotSettings,
-                     k_pos: np.ndarray, k_rot: np.ndarray, home_qpos: np.ndarray,
-                     arm_q: np.ndarray) -> _PinchPlan | None:
-    """The cradle pinch with the widest attemptable squeeze window, "palm" family first; None
-    when no cradle pinch plans one (or the handle is a box: its pairs are already antipodal).
-
-    The width is F_max / F_min: the squeeze, their geometric mean, then has the same ratio to
-    spare on both sides. The pairs are planned without their approach postures (a refused run
-    spent 2/3 of its 28 s solving them); those of the best pair are solved last, and a pair whose
-    approach does not converge gives way to the next best."""
-    if scene.config.knife.handle.shape == "box":
-        return None
-    found: list[_PinchPlan] = []
-    for spine, edge in CRADLE_LOWERING_DEG:
-        try:
-            candidate = _plan_pinch(scene, wiring, params, settings, k_pos, k_rot, home_qpos, arm_q,
-                                    cradle=(np.radians(spine), np.radians(edge)), approach=False)
-        except GraspPlanError:
-            continue
-        if _attemptable(candidate.window):
-            found.append(candidate)
-    # sorted() is stable: among equal widths the first pair, as max() would take
-    for candidate in sorted(found, key=lambda c: (c.plan.family == "palm", c.window.f_max / c.window.f_min), reverse=True):
-        try:
-            return replace(candidate, plan=with_approach(scene, candidate.plan, k_pos, k_rot, home_qpos))
-        except GraspPlanError:
-            continue
-    return None
 
 
 def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
@@ -438,18 +326,14 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 # K0 from vision; plan the pinch, the squeeze and the path before anything moves.
                 k_pos, k_rot = reading.knife_pos.copy(), reading.knife_rot.copy()
                 try:
-                    planned = _plan_pinch(scene, wiring, params, settings, k_pos, k_rot, data.qpos.copy(),
-                                          reading.arm_q.copy())
+                    planned = plan_pinch(scene, wiring.actuators, params, settings.pinch_plan(), k_pos, k_rot,
+                                         data.qpos.copy(), reading.arm_q.copy())
                 except GraspPlanError as exc:
                     # No pinch realises the strategy on this knife and hand: like an empty squeeze
                     # window, a verdict on the strategy, made before anything moves.
                     failure = f"refused before lifting: {exc}"
                     phases[-1].success, phases[-1].reason = False, failure
                     break
-                if settings.cradle_fallback and not _attemptable(planned.window):
-                    # The level pinch leaves no squeeze window: try pinches lower on the section.
-                    planned = _cradle_fallback(scene, wiring, params, settings, k_pos, k_rot, data.qpos.copy(),
-                                               reading.arm_q.copy()) or planned
                 plan, psi, point_k, path, pivot_phi = planned.plan, planned.psi, planned.point_k, planned.path, planned.phi
                 sw, strength, thumb, index = planned.window, planned.strength, planned.thumb, planned.index
                 n1_k, n2_k = plan.pinch.n1, plan.pinch.n2
@@ -459,15 +343,10 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                 x_w = path.world_frame.rotation[:, 0].copy()
                 window_model = sw
                 window = (sw.f_min, sw.f_max)
-                if settings.squeeze is not None:
-                    squeeze = float(settings.squeeze)
-                elif _attemptable(sw):
-                    squeeze = choose_squeeze(sw)
-                else:
-                    why = sw.reason if not sw.feasible else (
-                        f"the squeeze window {sw.f_min:.3g}-{sw.f_max:.3g} N is narrower than the thumb "
-                        f"force's tracking error (it must span a factor {MIN_WINDOW_RATIO:g})")
-                    failure = f"refused before lifting: {why}"
+                try:
+                    squeeze = squeeze_of(sw, settings.squeeze)
+                except SqueezeRefusal as exc:
+                    failure = f"refused before lifting: {exc}"
                     phases[-1].success, phases[-1].reason = False, failure
                     break
                 tracker = _JointTracker(wiring, reading.arm_q, plan.above.arm_q(), reading.hand_q, plan.above.hand_q(), t, timing.approach)
@@ -682,14 +561,6 @@ def _pivot_log_row(k, t, phase, R, omega, forces, ctrl, arm_ids, hand_ids, sat, 
     log_index_contact[k] = f2[0] * f2[0] + f2[1] * f2[1] + f2[2] * f2[2] > 0.0
     log_board_contact[k] = forces[0, 2] > 0.0
     log_palm_contact[k] = palm_contact
-
-
-def _edge_margin(spec: KnifeSpec, pinch: Pinch) -> float:
-    """How far a contact can creep across the handle's side before it reaches the edge [m]:
-    from the contact to the nearer end of the side's width (the thickness, 2b), for the contact
-    nearer its edge (a cradle pinch's two contacts sit at different heights)."""
-    b = spec.handle.thickness / 2
-    return float(b - max(abs(pinch.p1[2]), abs(pinch.p2[2])))  # the contact nearer its edge
 
 
 def _max_probe_motion(log: EpisodeLog, probes: np.ndarray, com: np.ndarray, i0: int, i1: int) -> float:

@@ -471,3 +471,8 @@ def hand_collision_geoms(model: mujoco.MjModel) -> list[str]:
     """Names of the Shadow Hand's collision geoms, in model order: each one has tactile sensing
     (the rows of `Reading.tactile_*`)."""
     return [model.geom(i).name for i in range(model.ngeom) if model.geom(i).name.startswith(f"{PREFIX}C_")]
+
+
+def hand_dofs(model: mujoco.MjModel) -> np.ndarray:
+    """The model's dof address of each of `HAND_JOINTS`, in that order (the hand's joint vector)."""
+    return np.array([int(model.joint(name).dofadr[0]) for name in HAND_JOINTS])

@@ -36,8 +36,8 @@ from scipy.optimize import minimize_scalar
 
 from knifegrip.errors import KnifegripError
 from knifegrip.geometry import KnifeSpec, Pinch, handle_end, pinch_at, pinch_pair_at
-from knifegrip.sim.pivot_geometry import PSI_TOLERANCE, PivotGeometry, PivotGeometryChecker
-from knifegrip.sim.placement import NOMINAL_FINGERS, PLACEMENT_JOINTS, Placement, PlacementSolver
+from knifegrip.planning.pivot_geometry import PSI_TOLERANCE, PivotGeometry, PivotGeometryChecker
+from knifegrip.planning.placement import NOMINAL_FINGERS, PLACEMENT_JOINTS, Placement, PlacementSolver
 from knifegrip.world.scene import Scene
 from knifegrip.world.shadow_hand import FINGERTIPS
 
