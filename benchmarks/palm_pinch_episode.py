@@ -28,7 +28,8 @@ import palm_pinch_search as search  # noqa: E402
 
 from knifegrip.geometry import handle_end, resolve_knife  # noqa: E402
 from knifegrip.report.pivot_report import judge, pivot_metrics  # noqa: E402
-from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: E402
+from knifegrip.phases.pivot_settings import PivotSettings  # noqa: E402
+from knifegrip.phases.pivot_run import run_pivot  # noqa: E402
 from knifegrip.world.scene import SceneConfig, compile_scene  # noqa: E402
 
 
@@ -92,7 +93,8 @@ def main() -> None:
     if "state" in run.extra:
         out["end"] = end_measures(scene, run.extra["state"]["data"])
     if args.phase2 and run.success:
-        from knifegrip.sim.power_grasp_episode import GraspSettings, run_power_grasp
+        from knifegrip.phases.grasp_settings import GraspSettings
+        from knifegrip.phases.grasp_run import run_power_grasp
 
         grasp = run_power_grasp(scene, run, GraspSettings(), stop_after="grasp")
         out["phase2"] = {"success": grasp.success, "grasp_type": grasp.grasp_type, "reason": grasp.reason,

@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 from knifegrip import bench
-from knifegrip.sim.pivot_episode import PHASES
+from knifegrip.phases.pivot_run import PHASES
 from knifegrip.world.scene import KNIFE_BODY
 
 _CLOCK = "#include <time.h>\ndouble knifegrip_now_us(void) { struct timespec t; " \

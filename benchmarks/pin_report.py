@@ -25,7 +25,8 @@ def fingerprint() -> dict:
     """Run the default chef episode and return its pinned fingerprint (plain JSON data)."""
     from knifegrip.geometry import resolve_knife
     from knifegrip.report.pivot_report import pivot_metrics
-    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
+    from knifegrip.phases.pivot_settings import PivotSettings
+    from knifegrip.phases.pivot_run import run_pivot
     from knifegrip.world.scene import SceneConfig, compile_scene
 
     run = run_pivot(compile_scene(SceneConfig(knife=resolve_knife("chef"))), PivotSettings())

@@ -3,12 +3,12 @@
     py-spy record --nonblocking -r 1000 -f raw -o /tmp/spy.txt -- python benchmarks/profile_components.py --run 3
     python benchmarks/profile_components.py /tmp/spy.txt
 
-Every sample inside `run_pivot` (phase 1) or phase 2's `GraspEpisode.run_phase` is attributed to the
+Every sample inside the phase machine's loop (`PhaseMachine.run`, both phases) is attributed to the
 first component found on its stack (innermost frames first); planning and set-up (grasp plan,
 squeeze window, path planning, controller construction, wiring, loading the compiled kernels) are
-left out of the percentages. Samples in the runners' own lines are split by line: the `mj_step`
-lines are physics (native code has no Python frame), the rest is the runners' own bookkeeping
-(logging, phase logic, early-stop checks). `--run N` runs the default episode of `knifegrip run`
+left out of the percentages. Samples in the episodes' own tick lines are split by line: the
+`mj_step` lines are physics (native code has no Python frame), the rest is the runners' own
+bookkeeping (logging, phase logic, early-stop checks). `--run N` runs the default episode of `knifegrip run`
 (phases 1 and 2); `--pivot` runs phase 1 alone (`run_pivot`), as rounds 1-3 did.
 """
 
@@ -20,16 +20,19 @@ import sys
 
 PLANNING = ("plan_grasp", "squeeze_window", "plan_pivot", "ArmController.__init__", "PinchController.__init__",
             "wire ", "fingertip_points", "_max_probe_motion", "mass_properties", "point_p0", "handle_end",
-            "ContactTruth.__init__", "EpisodeLog.__init__", "make_data", "GraspEpisode.__init__", "compile_tree",
-            "_compile_for_args")
+            "ContactTruth.__init__", "EpisodeLog.__init__", "make_data", "GraspEpisode.__init__", "PivotEpisode.__init__",
+            "PivotTurn.__init__", "compile_tree", "_compile_for_args")
+PHASE2_CLASSES = tuple(f"{name}." for name in ("Wrap", "Cage", "Release", "Reorient", "Enclose", "Tighten", "PalmSeat",
+                                                "Rewrap", "Lift", "Present", "HoldPresent", "GraspPhase"))
+"""Phase 2's phases' own frames (their completion conditions and checks)."""
 COMPONENTS = (  # (component, frame prefixes), checked in order
     ("sensing", ("Sensors.read",)),
     ("robot model update", ("RobotModel.update", "JointHold.joint_torques")),
-    ("arm target p_a(t) (runner)", ("_arm_target", "_PalmPath.target")),
+    ("arm target p_a(t) (runner)", ("PalmPath.target",)),
     ("phase 2: arm, carried pinch and motors (one kernel call)", ("GraspEpisode.carried_pinch",)),
-    ("arm controller", ("ArmController.joint_torques", "_JointTracker.torques")),
+    ("arm controller", ("ArmController.joint_torques", "JointMove.torques")),
     ("finger controller", ("PinchController.joint_torques",)),
-    ("contact-force solve", ("solve_contact_forces", "_at_squeeze")),
+    ("contact-force solve", ("solve_contact_forces", "at_squeeze")),
     ("desired path", ("PivotPath.sample",)),
     ("logging: truth forces", ("ContactTruth.forces",)),
     ("actuation", ("ActuatorMap.ctrl",)),
@@ -38,13 +41,14 @@ COMPONENTS = (  # (component, frame prefixes), checked in order
     ("phase 2: pinch command, checks, wrap closer", ("GraspEpisode.pinch_command", "GraspEpisode.hand_torques",
                                                     "GraspEpisode.drift_in_palm", "GraspEpisode.knife_point",
                                                     "GraspEpisode.palm_pose", "GraspEpisode.board_gap", "WrapCloser.",
-                                                    "run_power_grasp.<locals>.")),
+                                                    "GraspEpisode.off_board", "GraspEpisode.slipped_in_palm",
+                                                    "GraspEpisode.moved_from", *PHASE2_CLASSES)),
     ("logging: runner lines", ("EpisodeLog.commit",)),
 )
 
 
 def classify(stack: list[str], step_line: str, log_lines: tuple[int, int], step2_line: str = "") -> str | None:
-    inside = [i for i, f in enumerate(stack) if f.startswith(("run_pivot ", "GraspEpisode.run_phase "))]
+    inside = [i for i, f in enumerate(stack) if f.startswith("PhaseMachine.run ")]
     if not inside:
         return None
     frames = stack[inside[0]:]
@@ -54,10 +58,10 @@ def classify(stack: list[str], step_line: str, log_lines: tuple[int, int], step2
         if any(f.startswith(p) for f in frames[1:] for p in prefixes):
             return name
     last = frames[-1]
-    if (len(frames) == 1 and last.endswith(f":{step_line})")) or (
-            step2_line and last.startswith("GraspEpisode.tick ") and last.endswith(f":{step2_line})")):
+    if (last.startswith("PivotEpisode.end_tick ") and last.endswith(f":{step_line})")) or (
+            step2_line and last.startswith("GraspEpisode._finish ") and last.endswith(f":{step2_line})")):
         return "mj_step (physics)"
-    if frames[0].startswith("run_pivot ") and log_lines[0] <= _line(frames[0]) <= log_lines[1]:
+    if last.startswith("PivotEpisode.end_tick ") and log_lines[0] <= _line(last) <= log_lines[1]:
         return "logging: runner lines"
     return "runner's own lines (phases, targets, checks)"
 
@@ -67,26 +71,27 @@ def _line(frame: str) -> int:
 
 
 def _runner_lines() -> tuple[str, tuple[int, int]]:
-    """The `mj_step` line of `run_pivot` and its logging block (truth forces .. commit)."""
+    """The `mj_step` line of phase 1's tick (`PivotEpisode.end_tick`) and its logging block
+    (truth forces .. commit)."""
     import inspect  # noqa: PLC0415
 
-    from knifegrip.sim import pivot_episode  # noqa: PLC0415
+    from knifegrip.phases.pivot_run import PivotEpisode  # noqa: PLC0415
 
-    lines, start = inspect.getsourcelines(pivot_episode.run_pivot)
+    lines, start = inspect.getsourcelines(PivotEpisode.end_tick)
 
     def at(text: str) -> int:
         return start + next(i for i, line in enumerate(lines) if text in line)
 
-    return str(at("mujoco.mj_step(model, data)")), (at("forces = truth.forces(data)"), at("log.commit(tick)"))
+    return str(at("mujoco.mj_step(self.model, data)")), (at("forces = self.truth.forces(data)"), at("log.commit(tick)"))
 
 
 def _phase2_step_line() -> str:
-    """The line of phase 2's `mj_step` in `GraspEpisode.tick`."""
+    """The line of phase 2's `mj_step` in `GraspEpisode._finish`."""
     import inspect  # noqa: PLC0415
 
-    from knifegrip.sim import power_grasp_episode  # noqa: PLC0415
+    from knifegrip.phases.grasp_episode import GraspEpisode  # noqa: PLC0415
 
-    lines, start = inspect.getsourcelines(power_grasp_episode.GraspEpisode.tick)
+    lines, start = inspect.getsourcelines(GraspEpisode._finish)
     return str(start + next(i for i, line in enumerate(lines) if "mujoco.mj_step(self.model, self.data)" in line))
 
 
@@ -116,7 +121,8 @@ def main() -> int:
     args = p.parse_args()
     if args.run and args.pivot:
         from knifegrip.geometry import resolve_knife  # noqa: PLC0415
-        from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: PLC0415
+        from knifegrip.phases.pivot_settings import PivotSettings  # noqa: PLC0415
+        from knifegrip.phases.pivot_run import run_pivot  # noqa: PLC0415
         from knifegrip.world.scene import SceneConfig, compile_scene  # noqa: PLC0415
 
         scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))

@@ -40,7 +40,8 @@ def random_knife(seed: int) -> KnifeSpec:
 def one(seed: int) -> str:
     from knifegrip.geometry import mass_properties  # noqa: PLC0415 (in the worker)
     from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics  # noqa: PLC0415
-    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot  # noqa: PLC0415
+    from knifegrip.phases.pivot_settings import PivotSettings  # noqa: PLC0415
+    from knifegrip.phases.pivot_run import run_pivot  # noqa: PLC0415
     from knifegrip.world.scene import SceneConfig, compile_scene  # noqa: PLC0415
 
     spec = random_knife(seed)

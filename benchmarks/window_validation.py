@@ -57,8 +57,9 @@ from knifegrip.mechanics.squeeze_window import (
 from knifegrip.planning.pivot_path import plan_pivot
 from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
 from knifegrip.world.contact import ContactSettings
-from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.pivot_episode import PHASES, PivotRun, PivotSettings, run_pivot
+from knifegrip.record.episode_log import EpisodeLog
+from knifegrip.phases.pivot_run import PHASES, PivotRun, run_pivot
+from knifegrip.phases.pivot_settings import PivotSettings
 from knifegrip.world.scene import Scene, SceneConfig, compile_scene
 
 CASES = (

@@ -10,7 +10,7 @@ import mujoco
 from knifegrip import bench
 from knifegrip.cli import main
 from knifegrip.scenario import Scenario, override
-from knifegrip.sim.pivot_episode import PHASES
+from knifegrip.phases.pivot_run import PHASES
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from knifegrip.errors import InputError, ParameterError
-from knifegrip.sim.episode_log import (
+from knifegrip.record.episode_log import (
     NO_PHASE,
     SCHEMA_VERSION,
     TIMESERIES_FIELDS,

@@ -61,7 +61,8 @@ def test_approach_postures_are_found_where_one_jump_from_the_pinch_fails():
     # Sweep run 134 (nakiri at yaw 20°): a 12 mm back-off from the pinch posture in one jump
     # lands on a joint bound for two of the three ℓ candidates; continuation reaches it.
     from knifegrip.world.contact import ContactSettings
-    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
+    from knifegrip.phases.pivot_settings import PivotSettings
+    from knifegrip.phases.pivot_run import run_pivot
 
     scene = compile_scene(SceneConfig(
         knife=resolve_knife("nakiri"),

@@ -15,8 +15,8 @@ from knifegrip.report.html import write_html_report
 from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.report.plots import PLOTS
 from knifegrip.report.render import RenderError
-from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.pivot_episode import PHASES
+from knifegrip.record.episode_log import EpisodeLog
+from knifegrip.phases.pivot_run import PHASES
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")

@@ -182,10 +182,10 @@ def checked():
     return checker.results
 
 
-KERNELS = ("_read", "evaluate_sensed_state", "_arm_tick", "_pinch_tick", "motor_ctrl", "contact_sums",
-           "solve_packed", "_turn_about_at", "_drift", "_tip", "_end_tick", "_board_gap", "_carried_pinch_tick",
-           "_pivot_log_row")
-"""The kernels the default episode calls (phase 2's `_carried` runs inside `_carried_pinch_tick`)."""
+KERNELS = ("_read", "evaluate_sensed_state", "arm_tick", "pinch_tick", "motor_ctrl", "contact_sums",
+           "solve_packed", "_turn_about_at", "drift", "in_frame", "knife_tip", "record_tick", "board_gap",
+           "carried_pinch_tick", "pivot_log_row")
+"""The kernels the default episode calls (phase 2's `carried_command` runs inside `carried_pinch_tick`)."""
 
 
 def test_every_kernel_of_the_loop_ran(checked):
@@ -256,7 +256,7 @@ def test_the_contact_loops_read_mj_contact_force_on_either_cone(cone):
 
     from knifegrip.geometry import resolve_knife  # noqa: PLC0415
     from knifegrip.world.scene import SceneConfig, compile_scene  # noqa: PLC0415
-    from knifegrip.sim.truth import ContactTruth  # noqa: PLC0415
+    from knifegrip.record.truth import ContactTruth  # noqa: PLC0415
     from knifegrip.control.wiring import wire  # noqa: PLC0415
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))

@@ -105,7 +105,8 @@ def test_line_in_knife_along_the_spine_normal_is_the_default_request(chef):
 
 
 def test_pivot_settings_pass_the_family_to_the_planner():
-    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
+    from knifegrip.phases.pivot_settings import PivotSettings
+    from knifegrip.phases.pivot_run import run_pivot
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
     run = run_pivot(scene, PivotSettings(plan_options={**PINCH_FAMILIES["fingers"], "max_palm_gap": 0.005}))

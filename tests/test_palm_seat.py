@@ -9,9 +9,10 @@ from scipy.spatial.transform import Rotation
 
 from knifegrip.geometry import handle_end
 from knifegrip.scenario import Scenario
-from knifegrip.sim.grasp_metrics import PALM_LINKS
-from knifegrip.sim.pivot_episode import run_pivot
-from knifegrip.sim.power_grasp_episode import GraspSettings, run_power_grasp
+from knifegrip.record.grasp_links import PALM_LINKS
+from knifegrip.phases.pivot_run import run_pivot
+from knifegrip.phases.grasp_settings import GraspSettings
+from knifegrip.phases.grasp_run import run_power_grasp
 from knifegrip.world.scene import compile_scene
 
 

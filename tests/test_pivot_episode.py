@@ -6,7 +6,8 @@ import pytest
 from knifegrip.geometry import resolve_knife
 from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
 from knifegrip.planning.grasp_plan import PINCH_FAMILIES
-from knifegrip.sim.pivot_episode import PHASES, PivotSettings, run_pivot
+from knifegrip.phases.pivot_run import PHASES, run_pivot
+from knifegrip.phases.pivot_settings import PivotSettings
 from knifegrip.world.scene import SceneConfig, compile_scene
 
 

@@ -9,8 +9,8 @@ import pytest
 
 from knifegrip.cli import main
 from knifegrip.report.plots import PLOTS
-from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.pivot_episode import PHASES
+from knifegrip.record.episode_log import EpisodeLog
+from knifegrip.phases.pivot_run import PHASES
 
 
 def _run_dir(path):

@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 from knifegrip.report.plots import DPI, FIGSIZE, PLOTS, plot_timeseries
-from knifegrip.sim.episode_log import TIMESERIES_FIELDS, EpisodeLog, TimeSeries, load_timeseries
+from knifegrip.record.episode_log import TIMESERIES_FIELDS, EpisodeLog, TimeSeries, load_timeseries
 
 PHASES = ("settle", "squeeze", "pivot")
 DT = 0.002  # control period [s]

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from knifegrip.scenario import Scenario
-from knifegrip.sim.pivot_episode import run_pivot
-from knifegrip.sim.power_grasp_episode import GraspSettings, run_power_grasp
+from knifegrip.phases.pivot_run import run_pivot
+from knifegrip.phases.grasp_settings import GraspSettings
+from knifegrip.phases.grasp_run import run_power_grasp
 from knifegrip.world.scene import compile_scene
 
 
@@ -92,7 +93,7 @@ def test_present_reaches_the_cutting_ready_pose_and_the_hold_keeps_it(chef_phase
 def test_present_turn_ends_cutting_ready_and_spares_the_pinch_line():
     from scipy.spatial.transform import Rotation
 
-    from knifegrip.sim.power_grasp_episode import pose_error_deg, present_turn
+    from knifegrip.phases.grasp_phases import pose_error_deg, present_turn
 
     R = Rotation.from_rotvec([0.4, -0.3, 0.2]).as_matrix()
     line = np.array([0.0, -0.95, 0.31]) / np.linalg.norm([0.0, -0.95, 0.31])
@@ -111,7 +112,7 @@ def _state(ep):
 
 
 def test_a_disturbance_trial_starts_from_and_returns_to_the_held_state_bit_for_bit(chef_phase2):
-    from knifegrip.sim.disturbance import DisturbanceSettings, survives
+    from knifegrip.phases.disturbance import DisturbanceSettings, survives
 
     ep = chef_phase2[1].episode
     snap, before, rows = ep.snapshot(), _state(ep), ep.log.n
@@ -121,7 +122,7 @@ def test_a_disturbance_trial_starts_from_and_returns_to_the_held_state_bit_for_b
 
 
 def test_the_trial_tells_a_held_knife_from_a_knocked_out_one(chef_phase2):
-    from knifegrip.sim.disturbance import DisturbanceSettings, survives
+    from knifegrip.phases.disturbance import DisturbanceSettings, survives
 
     ep = chef_phase2[1].episode
     snap = ep.snapshot()
@@ -131,7 +132,7 @@ def test_the_trial_tells_a_held_knife_from_a_knocked_out_one(chef_phase2):
 
 
 def test_a_trial_whose_simulation_diverges_is_not_survived_and_leaves_the_held_state_bit_for_bit(chef_phase2):
-    from knifegrip.sim.disturbance import DisturbanceSettings, survives
+    from knifegrip.phases.disturbance import DisturbanceSettings, survives
 
     ep = chef_phase2[1].episode
     snap, before = ep.snapshot(), _state(ep)
@@ -143,7 +144,7 @@ def test_a_trial_whose_simulation_diverges_is_not_survived_and_leaves_the_held_s
 
 
 def test_bisection_brackets_each_direction_within_its_resolution(monkeypatch):
-    from knifegrip.sim import disturbance
+    from knifegrip.phases import disturbance
 
     true_limit = {d: 0.3 + 0.7 * k for k, d in enumerate(disturbance.DIRECTIONS)}
     calls = []
@@ -194,9 +195,9 @@ def test_restoring_a_snapshot_replays_the_uninterrupted_episode_bit_for_bit(chef
 def test_the_time_series_holds_phase_two_after_phase_one(chef_phase2, tmp_path):
     from knifegrip.geometry import mass_properties
     from knifegrip.report.plots import contact_timeline
-    from knifegrip.sim.episode_log import load_timeseries
-    from knifegrip.sim.grasp_timeseries import merge_logs
-    from knifegrip.sim.power_grasp_episode import PHASES2
+    from knifegrip.record.episode_log import load_timeseries
+    from knifegrip.record.grasp_timeseries import merge_logs
+    from knifegrip.phases.grasp_run import PHASES2
 
     pivot, grasp = chef_phase2
     knife = Scenario(knife="chef").scene_config().knife
@@ -245,24 +246,24 @@ def test_a_release_that_holds_goes_on_to_reorient_and_is_undone_when_that_moves_
 def test_the_lift_squeeze_keeps_the_friction_of_mu_one_up_to_the_thumbs_strength(monkeypatch):
     from types import SimpleNamespace
 
-    import knifegrip.sim.power_grasp_episode as pge
+    import knifegrip.phases.grasp_phases as gp
     from knifegrip.mechanics.pinch_strength import PinchStrength
 
-    s = pge.GraspSettings()
+    s = GraspSettings()
     strength = {"force": 30.0}
-    monkeypatch.setattr(pge, "pinch_strength", lambda *a, **k: PinchStrength(strength["force"], "thumb", "rh_THJ2"))
+    monkeypatch.setattr(gp, "pinch_strength", lambda *a, **k: PinchStrength(strength["force"], "thumb", "rh_THJ2"))
     robot = SimpleNamespace(model=None, data=SimpleNamespace(qpos=np.zeros(3)), layout=SimpleNamespace(hand_dof=None))
     ep = SimpleNamespace(mu=1.0, palm_target=SimpleNamespace(rotation=np.eye(3)), robot=robot, wiring=SimpleNamespace(actuators=None),
-                         pinch=SimpleNamespace(thumb=None), _cmd_palm={"thumb_normal": np.array([0.0, 0.0, 1.0])})
-    assert pge._lift_squeeze(ep, s) == s.lift_squeeze  # at mu >= 1: unchanged, no strength asked
+                         pinch=SimpleNamespace(thumb=None), cmd_palm={"thumb_normal": np.array([0.0, 0.0, 1.0])})
+    assert gp.lift_squeeze(ep, s) == s.lift_squeeze  # at mu >= 1: unchanged, no strength asked
     ep.mu = 0.5
-    assert pge._lift_squeeze(ep, s) == pytest.approx(2.0 * s.lift_squeeze)  # mu F kept
+    assert gp.lift_squeeze(ep, s) == pytest.approx(2.0 * s.lift_squeeze)  # mu F kept
     strength["force"] = 15.6
-    assert pge._lift_squeeze(ep, s) == pytest.approx(15.6)  # what the thumb can press
+    assert gp.lift_squeeze(ep, s) == pytest.approx(15.6)  # what the thumb can press
     strength["force"] = 9.0
-    assert pge._lift_squeeze(ep, s) == s.lift_squeeze  # never below the mu = 1 squeeze
+    assert gp.lift_squeeze(ep, s) == s.lift_squeeze  # never below the mu = 1 squeeze
     from dataclasses import replace
-    assert pge._lift_squeeze(ep, replace(s, lift_friction_ref=None)) == s.lift_squeeze
+    assert gp.lift_squeeze(ep, replace(s, lift_friction_ref=None)) == s.lift_squeeze
 
 
 
@@ -300,7 +301,7 @@ def test_the_chef_at_mu_half_resists_issue_4s_roll_torque_about_its_handle():
     (`hold_stiffness`); the roll used to get through at 0.082 N m (docs/decisions.md, Session 10)."""
     from knifegrip.geometry import mass_properties
     from knifegrip.report.grasp_report import STANDARD_GRAVITY, GraspLimits
-    from knifegrip.sim.disturbance import DisturbanceSettings, survives
+    from knifegrip.phases.disturbance import DisturbanceSettings, survives
 
     scenario = Scenario(knife="chef", mu=0.5)
     scene = compile_scene(scenario.scene_config())

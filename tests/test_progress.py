@@ -6,8 +6,8 @@ import numpy as np
 from rich.console import Console
 
 from knifegrip.progress import CHECK_EVERY, MAX_RATE_HZ, LiveProgress, progress_line
-from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.pivot_episode import PHASES
+from knifegrip.record.episode_log import EpisodeLog
+from knifegrip.phases.pivot_run import PHASES
 
 
 def _log(n: int) -> EpisodeLog:

@@ -16,7 +16,7 @@ from knifegrip.episode import run_scenario
 from knifegrip.progress import LiveProgress
 from knifegrip.report.video import FPS
 from knifegrip.scenario import Scenario, override
-from knifegrip.sim.observers import fan_out
+from knifegrip.phases.observers import fan_out
 from knifegrip.sweep.worker import default_episode
 
 SHORT = {"timing.settle": 0.1, "timing.approach": 0.3, "timing.descend": 0.2, "timing.close": 0.2,
@@ -112,7 +112,7 @@ def test_a_sweep_run_renders_and_writes_nothing(tmp_path, monkeypatch) -> None:
 def test_a_full_episode_reports_the_phase_2_metrics_of_issue_4() -> None:
     """phases = "lift": through lift, present and hold, no disturbance test (whatever `disturbance` says)."""
     from knifegrip.episode import PHASE2_METRICS  # noqa: PLC0415
-    from knifegrip.sim.pivot_episode import PHASES  # noqa: PLC0415
+    from knifegrip.phases.pivot_run import PHASES  # noqa: PLC0415
 
     report = run_scenario(override(Scenario(knife="chef"), {"phases": "lift", "disturbance": True}))
     metrics, phase2 = report["metrics"], report["phase2"]

@@ -13,8 +13,8 @@ from knifegrip.geometry import BUILTIN_KNIVES
 from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.scenario import Scenario, load_scenario, override, scenario_from_mapping, scenario_to_toml
 from knifegrip.world.contact import ContactSettings
-from knifegrip.sim.pivot_episode import PivotSettings
-from knifegrip.sim.power_grasp_episode import GraspSettings
+from knifegrip.phases.pivot_settings import PivotSettings
+from knifegrip.phases.grasp_settings import GraspSettings
 
 KNIFE_FILE = Path(__file__).parent / "data" / "knives" / "my-chef.toml"
 

@@ -7,7 +7,7 @@ import pytest
 from knifegrip.geometry import BUILTIN_KNIVES, mass_properties, resolve_knife
 from knifegrip.world.contact import ContactSettings
 from knifegrip.world.scene import SceneConfig, compile_scene
-from knifegrip.sim.settle import hold_and_settle
+from knifegrip.phases.settle import hold_and_settle
 from knifegrip.control.wiring import wire
 
 

@@ -309,7 +309,7 @@ def _replay(rec: _StepRecorder, each: Callable[[mujoco.MjData], None] | None = N
 def _truth_cost(scene, rec: _StepRecorder) -> float:
     """Seconds per tick of the judge's contact forces (`ContactTruth.forces`) on the episode's
     states, from a second replay (only the truth calls are timed)."""
-    from knifegrip.sim.truth import ContactTruth  # noqa: PLC0415
+    from knifegrip.record.truth import ContactTruth  # noqa: PLC0415
 
     truth = ContactTruth(rec.model, scene.knife_body_id)
     spent = [0.0]
@@ -342,7 +342,7 @@ def _force_solve_case(scene, run) -> Callable[[], object]:
 def _placement_case(scene, run) -> Callable[[], object]:
     """The grasp posture's `PlacementSolver.solve`, from the knife pose the plan saw."""
     from knifegrip.geometry import mass_properties  # noqa: PLC0415
-    from knifegrip.sim.pivot_episode import PHASES  # noqa: PLC0415
+    from knifegrip.phases.pivot_run import PHASES  # noqa: PLC0415
     from knifegrip.planning.placement import PlacementSolver  # noqa: PLC0415
     from knifegrip.world.ur10 import UR10_JOINTS  # noqa: PLC0415
 
@@ -361,7 +361,7 @@ def _placement_case(scene, run) -> Callable[[], object]:
 
 def _log_writes(run) -> float:
     """Seconds to write every committed row of the run's log into a fresh EpisodeLog."""
-    from knifegrip.sim.episode_log import EpisodeLog  # noqa: PLC0415
+    from knifegrip.record.episode_log import EpisodeLog  # noqa: PLC0415
 
     src = run.log
     fresh = EpisodeLog(src.capacity, phase_names=src.phase_names, fields=src.fields)
@@ -384,7 +384,7 @@ def _timed(fn: Callable[[], object], count: int) -> float:
 def measure(knife: str = "chef", repeats: int = 5, progress: Callable[[str], None] | None = None, *,
             phases: str | None = None, disturbance: bool = False) -> dict:
     """Run the benchmark and return its result (see the module docstring)."""
-    from knifegrip.sim.pivot_episode import run_pivot  # noqa: PLC0415
+    from knifegrip.phases.pivot_run import run_pivot  # noqa: PLC0415
     from knifegrip.world.scene import compile_scene  # noqa: PLC0415
 
     if repeats < 1:

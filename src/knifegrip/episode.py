@@ -7,8 +7,8 @@ What a run writes into its directory::
     report.json       the report (below)
     scenario.toml     the resolved scenario, defaults included (`scenario_to_toml`)
     scene.xml         the compiled scene as MJCF
-    timeseries.npz    every control tick (`knifegrip.sim.episode_log`; phases = "grasp", "lift"
-                      or "all" append phase 2's rows, `knifegrip.sim.grasp_timeseries`)
+    timeseries.npz    every control tick (`knifegrip.record.episode_log`; phases = "grasp", "lift"
+                      or "all" append phase 2's rows, `knifegrip.record.grasp_timeseries`)
     *.png             the plots (unless outputs.plots is false)
     episode.mp4       the video, if outputs.video (`knifegrip.report.video`)
     final_grasp.png   the final state from outputs.camera, unless outputs.html is false
@@ -36,9 +36,9 @@ from knifegrip.report.grasp_report import judge_grasp
 from knifegrip.report.knife_summary import knife_summary
 from knifegrip.report.outputs import RunOutputs
 from knifegrip.scenario import Scenario, scenario_to_toml
-from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.observers import fan_out
-from knifegrip.sim.pivot_episode import TickObserver
+from knifegrip.record.episode_log import EpisodeLog
+from knifegrip.phases.observers import fan_out
+from knifegrip.phases.machine import TickObserver
 from knifegrip.world.scene import Scene, compile_scene
 
 TIMING_KEYS = ("timing",)
@@ -57,7 +57,7 @@ def run_scenario(scenario: Scenario, out: Path | None = None, *, observer: TickO
 
     Args:
         out: the directory to write into (created); None renders and writes nothing (sweeps).
-        observer: called every control tick of phase 1 (`knifegrip.sim.pivot_episode.TickObserver`),
+        observer: called every control tick of phase 1 (`knifegrip.phases.machine.TickObserver`),
             beside the video and the viewer; it only reads.
         view_speed: play the episode live in MuJoCo's viewer at this multiple of real time and
             wait for its window to be closed before returning; None (default): no viewer. Not a
@@ -122,7 +122,7 @@ def _last_failed(records) -> str:
 def _pivot_report(built: Scene, scenario: Scenario, params: dict,
                   observer: TickObserver | None) -> tuple[dict, EpisodeLog, dict]:
     from knifegrip.report.pivot_report import judge, pivot_metrics  # noqa: PLC0415
-    from knifegrip.sim.pivot_episode import run_pivot  # noqa: PLC0415
+    from knifegrip.phases.pivot_run import run_pivot  # noqa: PLC0415
 
     knife = built.config.knife
     result = run_pivot(built, scenario.pivot_settings(), observer=observer)
@@ -137,14 +137,14 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
     meta_extra: dict = {}
     wall_s, search_s = result.wall_s, 0.0
     if scenario.phases in PHASE2_STOPS and result.success:
-        from knifegrip.sim.power_grasp_episode import run_power_grasp  # noqa: PLC0415
+        from knifegrip.phases.grasp_run import run_power_grasp  # noqa: PLC0415
 
         start = time.perf_counter()
         grasp = run_power_grasp(built, result, scenario.grasp.to_settings(), observer=observer,
                                 stop_after=PHASE2_STOPS[scenario.phases])
         wall_s += time.perf_counter() - start
         records += grasp.phases
-        from knifegrip.sim.grasp_timeseries import merge_logs  # noqa: PLC0415
+        from knifegrip.record.grasp_timeseries import merge_logs  # noqa: PLC0415
 
         log = merge_logs(result.log, grasp.log, grasp.log.link_names, mass_properties(knife).com)
         meta_extra["link_names"] = grasp.log.link_names
@@ -154,7 +154,7 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
             success, reason = False, f"phase 2: {grasp.reason}"
             failure_phase = _last_failed(grasp.phases)
         if grasp.success and scenario.disturbance and scenario.phases == "all":
-            from knifegrip.sim.disturbance import disturbance_limits  # noqa: PLC0415
+            from knifegrip.phases.disturbance import disturbance_limits  # noqa: PLC0415
 
             start = time.perf_counter()
             phase2.update(disturbance_limits(grasp.episode))
@@ -208,7 +208,7 @@ PHASE2_METRICS = ("grasp_type", "power_grasp_links", "phase2_knife_motion_m", "p
 
 
 def _settle_report(built: Scene, params: dict, observer: TickObserver | None) -> dict:
-    from knifegrip.sim.settle import hold_and_settle  # noqa: PLC0415
+    from knifegrip.phases.settle import hold_and_settle  # noqa: PLC0415
     from knifegrip.control.wiring import wire  # noqa: PLC0415
 
     start = time.perf_counter()

@@ -19,7 +19,7 @@ from rich.console import Console
 from rich.live import Live
 from rich.text import Text
 
-from knifegrip.sim.episode_log import EpisodeLog
+from knifegrip.record.episode_log import EpisodeLog
 
 MAX_RATE_HZ = 10.0
 """Most redraws per second of wall time."""

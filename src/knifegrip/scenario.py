@@ -35,8 +35,8 @@ from knifegrip.report.grasp_report import GraspLimits
 from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.report.render import DEFAULT_CAMERA
 from knifegrip.world.contact import ContactSettings
-from knifegrip.sim.pivot_episode import PivotSettings, PivotTiming
-from knifegrip.sim.power_grasp_episode import GraspSettings
+from knifegrip.phases.pivot_settings import PivotSettings, PivotTiming
+from knifegrip.phases.grasp_settings import GraspSettings
 from knifegrip.world.scene import BoardGeometry, Camera, SceneConfig
 
 _TIMING, _FINGERS, _ARM = PivotTiming(), FingerGains(), ArmControllerConfig()

@@ -249,7 +249,7 @@ class ArmController:
         self._gains = np.array((self._kp, self._kd, self._ki))  # rows K_p, K_d, K_i
         self._limit = float(config.integral_limit)
         self._last_time: float | None = None
-        self._tick, self._torque = jit.compiled(_arm_tick), jit.compiled(_arm_torque)
+        self._tick, self._torque = jit.compiled(arm_tick), jit.compiled(_arm_torque)
         d = self._data
         ints = np.array((self._frame, self._frame_body, self._ft_site, is_body, config.load == "sensor"), dtype=np.int64)
         self._private = (m._address, d._address, ints, d.qpos, d.qvel, d.xpos, d.xmat, d.site_xpos, d.site_xmat,
@@ -292,7 +292,7 @@ class ArmController:
 
     def joint_torques(self, reading: Reading, target: PoseTarget) -> np.ndarray:
         """tau_a for the six arm joints [N m] (before actuator limits), eq. (6) inverted."""
-        # One call of `_arm_tick` (compiled, knifegrip.jit): the sensed state into the private
+        # One call of `arm_tick` (compiled, knifegrip.jit): the sensed state into the private
         # model, MuJoCo's pipeline, quaternions, Jacobians and M (its C functions, by address),
         # then the law, its products in a fixed order.
         tau = np.empty(6)
@@ -301,8 +301,8 @@ class ArmController:
         return tau
 
     def tick_arguments(self, reading: Reading, target: PoseTarget, tau: np.ndarray) -> tuple:
-        """The arguments of `_arm_tick` for this tick, tau_a into `tau` (6,); the tick's time is
-        kept for the next one's integral step. For a caller that runs `_arm_tick` inside its
+        """The arguments of `arm_tick` for this tick, tau_a into `tau` (6,); the tick's time is
+        kept for the next one's integral step. For a caller that runs `arm_tick` inside its
         own kernel; `singular_torques` when it returns False."""
         rot_d = target.rotation
         if not (rot_d.dtype == np.float64 and rot_d.flags.c_contiguous):
@@ -317,7 +317,7 @@ class ArmController:
                 self._error, self._error_dot, tau)
 
     def singular_torques(self, reading: Reading, tau: np.ndarray) -> None:
-        """tau_a into `tau` after `_arm_tick` found J_a J_a^T singular (pinv_damping = 0): the
+        """tau_a into `tau` after `arm_tick` found J_a J_a^T singular (pinv_damping = 0): the
         Moore-Penrose solution, then the same torques."""
         d = self._data
         qacc = np.linalg.lstsq(self._jac[:, self._arm], self._work[0], rcond=None)[0]
@@ -338,9 +338,9 @@ _WORK_ROWS = 6
 """Rows of `_arm_law`'s scratch: alpha, task, qacc, wrench, twist, Jdot qdot."""
 
 
-def _arm_tick(m, d, ints, qpos, qvel, xpos, xmat, site_xpos, site_xmat, bias, passive, addresses, arm_q, arm_qd,
-              hand_q, hand_qd, ft_force, ft_torque, rot_d9, p_d, v_d, w_d, a_d, wd_d, jacs, mass, quats, gains,
-              integral, integrate, dt, limit, reg, work, gram, error, error_dot, tau) -> bool:
+def arm_tick(m, d, ints, qpos, qvel, xpos, xmat, site_xpos, site_xmat, bias, passive, addresses, arm_q, arm_qd,
+             hand_q, hand_qd, ft_force, ft_torque, rot_d9, p_d, v_d, w_d, a_d, wd_d, jacs, mass, quats, gains,
+             integral, integrate, dt, limit, reg, work, gram, error, error_dot, tau) -> bool:
     """One tick of `ArmController.joint_torques` on the private model's and data's addresses (m,
     d) and views: the sensed state loaded and evaluated, the frame's pose (ints: frame, its
     body, the F/T site, frame is a body, load is "sensor"), the rotation vector of R_d R^T in
@@ -480,5 +480,6 @@ __all__ = [
     "PoseTarget",
     "PoseTrajectory",
     "QuinticPoseMove",
+    "arm_tick",
     "hold_pose",
 ]

@@ -131,7 +131,7 @@ class PinchController:
         self._state = np.zeros(_STATE)  # ∫e dt of thumb and index [m s], ∫(F_d - F) dt [N s]
         self._work = np.zeros((4, 3))
         self._packed: tuple[FingerGains | None, np.ndarray] = (None, np.zeros(_GAINS))
-        self._tick = jit.compiled(_pinch_tick)
+        self._tick = jit.compiled(pinch_tick)
         d = robot.data
         self._private = (robot.model._address, d._address, d.xpos, d.xmat, d.qvel, d.qfrc_bias)
         self.last_thumb_force = 0.0
@@ -149,7 +149,7 @@ class PinchController:
 
     def joint_torques(self, reading: Reading, command: FingerCommand, *, robot_updated: bool = False) -> np.ndarray:
         """Hand joint torques (all hand joints, followers included) for one tick."""
-        # One call of `_pinch_tick` (compiled, knifegrip.jit): the fingertips' points and
+        # One call of `pinch_tick` (compiled, knifegrip.jit): the fingertips' points and
         # Jacobians (MuJoCo's mj_jac, by address), then the law, products in a fixed order.
         if not robot_updated:
             self._robot.update(reading)
@@ -161,10 +161,10 @@ class PinchController:
         return tau
 
     def tick_arguments(self, reading: Reading, vectors: tuple, thumb_force: float | None, tau: np.ndarray) -> tuple:
-        """The arguments of `_pinch_tick` for this tick (robot model updated), the hand's torques
+        """The arguments of `pinch_tick` for this tick (robot model updated), the hand's torques
         into `tau`; `vectors`: the command's thumb and index points, their velocities, their
         feed-forwards and the thumb's normal, in that order. The tick's time and the thumb's
-        felt force are kept. For a caller that runs `_pinch_tick` inside its own kernel."""
+        felt force are kept. For a caller that runs `pinch_tick` inside its own kernel."""
         dt = 0.0 if self._last_time is None else reading.time - self._last_time
         self._last_time = reading.time
         measured = float(reading.tactile_normal_force[self.thumb.tactile_slot])
@@ -193,9 +193,9 @@ _STATE = 7
 _GAINS = 8
 
 
-def _pinch_tick(m, d, xpos, xmat, qvel, bias, tips, local, points, jacs, hand_dof, hold_kp, hold_kd, hold_ref,
-                hand_q, hand_qd, p1_d, p2_d, v1_d, v2_d, f1_d, f2_d, n, force_control, force_d, measured, gains,
-                state, dt, th_cols, ff_cols, th_dofs, ff_dofs, work, tau) -> None:
+def pinch_tick(m, d, xpos, xmat, qvel, bias, tips, local, points, jacs, hand_dof, hold_kp, hold_kd, hold_ref,
+               hand_q, hand_qd, p1_d, p2_d, v1_d, v2_d, f1_d, f2_d, n, force_control, force_d, measured, gains,
+               state, dt, th_cols, ff_cols, th_dofs, ff_dofs, work, tau) -> None:
     """One tick of `PinchController.joint_torques` on the robot model's addresses (m, d) and
     views: the fingertips' points, their translational Jacobians (mj_jac), then `_pinch_law`."""
     _tip_points(xpos, xmat, tips, local, points)
@@ -264,4 +264,4 @@ def _add_jt(jac, cols, dofs, f, tau) -> None:
         tau[cols[k]] += jac[0, d] * f[0] + jac[1, d] * f[1] + jac[2, d] * f[2]
 
 
-__all__ = ["FingerCommand", "FingerGains", "PinchController", "same_press_ref"]
+__all__ = ["FingerCommand", "FingerGains", "PinchController", "pinch_tick", "same_press_ref"]

@@ -138,7 +138,7 @@ def pinch_pair_at(spec: KnifeSpec, *, behind_heel: float | None = None, spine_an
     The spine-side contact is `pinch_at`'s p1 at `spine_angle`, the edge-side one its p2 at
     `edge_angle`; equal angles give `pinch_at`'s centrally symmetric pair. With unequal angles
     n1 != -n2: the squeeze's two normal forces no longer cancel, which lets both contacts sit
-    on the handle's lower half, where the squeeze cradles the handle (sim.grasp_plan, rule 2).
+    on the handle's lower half, where the squeeze cradles the handle (planning.grasp_plan, rule 2).
 
     Raises:
         ParameterError: a box handle (its flat faces keep every pair antipodal), or an angle

@@ -31,9 +31,9 @@ from knifegrip.report.render import RenderError, check_camera, render_final_gras
 from knifegrip.report.video import VideoRecorder
 from knifegrip.report.viewer import LiveViewer
 from knifegrip.scenario import OutputsScenario
-from knifegrip.sim.episode_log import EpisodeLog, load_timeseries
-from knifegrip.sim.observers import fan_out
-from knifegrip.sim.pivot_episode import TickObserver
+from knifegrip.record.episode_log import EpisodeLog, load_timeseries
+from knifegrip.phases.observers import fan_out
+from knifegrip.phases.machine import TickObserver
 
 TIMESERIES_NPZ = "timeseries.npz"
 REPORT_JSON = "report.json"

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from knifegrip.report.grasp_report import mujoco_warned
-from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.pivot_episode import PHASES, PivotRun
+from knifegrip.record.episode_log import EpisodeLog
+from knifegrip.phases.pivot_run import PHASES, PivotRun
 
 
 @dataclass(frozen=True)

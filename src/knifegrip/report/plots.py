@@ -1,4 +1,4 @@
-"""PNG plots of an episode's time series (see `knifegrip.sim.episode_log`).
+"""PNG plots of an episode's time series (see `knifegrip.record.episode_log`).
 
 Every plot shades and names the phases, draws desired values dashed and actual values solid,
 and leaves NaN ("not applicable") as gaps. A plot whose fields are all missing from the log is
@@ -16,8 +16,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
-from knifegrip.sim.episode_log import TimeSeries
-from knifegrip.sim.grasp_metrics import CONTACT_N
+from knifegrip.record.episode_log import TimeSeries
+from knifegrip.record.grasp_links import CONTACT_N
 
 DPI: int = 110
 FIGSIZE: tuple[float, float] = (8.0, 5.0)
@@ -224,7 +224,7 @@ PLOTS: dict[str, Callable[[TimeSeries], Figure | None]] = {
 PHASE2_PLOTS: dict[str, Callable[[TimeSeries], Figure | None]] = {
     "contact_timeline.png": contact_timeline,
 }
-"""Plots of a log with phase 2's fields (`knifegrip.sim.grasp_timeseries`); others skip them."""
+"""Plots of a log with phase 2's fields (`knifegrip.record.grasp_timeseries`); others skip them."""
 
 
 def plot_timeseries(ts: TimeSeries, out_dir: Path) -> list[Path]:

@@ -1,6 +1,6 @@
 """An episode's video: offscreen frames at 30 fps of simulated time, written as H.264 MP4.
 
-`VideoRecorder` is a per-tick observer of the episode (`knifegrip.sim.pivot_episode.TickObserver`)::
+`VideoRecorder` is a per-tick observer of the episode (`knifegrip.phases.machine.TickObserver`)::
 
     with VideoRecorder(scene.model, out / "episode.mp4", camera="hand") as video:
         run = run_pivot(scene, settings, observer=video)

@@ -1,4 +1,4 @@
-"""Combining per-tick observers of an episode (`knifegrip.sim.pivot_episode.TickObserver`).
+"""Combining per-tick observers of an episode (`knifegrip.phases.machine.TickObserver`).
 
 An episode takes one observer; a run may want several at once (the live progress line, the
 video, the viewer). `fan_out` makes one of them::
@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import mujoco
 
-from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.pivot_episode import TickObserver
+from knifegrip.record.episode_log import EpisodeLog
+from knifegrip.phases.machine import TickObserver
 
 
 def fan_out(*observers: TickObserver | None) -> TickObserver | None:

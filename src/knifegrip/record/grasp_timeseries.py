@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from knifegrip.sim.episode_log import TIMESERIES_FIELDS, EpisodeLog, FieldSpec
-from knifegrip.sim.grasp_log import GraspLog
-from knifegrip.sim.grasp_metrics import CONTACT_N
+from knifegrip.record.episode_log import TIMESERIES_FIELDS, EpisodeLog, FieldSpec
+from knifegrip.record.grasp_log import GraspLog
+from knifegrip.record.grasp_links import CONTACT_N
 
 
 def merged_fields(n_links: int) -> dict[str, FieldSpec]:

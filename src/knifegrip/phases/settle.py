@@ -14,6 +14,7 @@ import numpy as np
 
 from knifegrip.control.joint_hold import JointHold
 from knifegrip.geometry import handle_end, point_p0
+from knifegrip.geometry.motion import probe_motion, probe_points, turn_deg
 from knifegrip.world.scene import FT_SITE, Scene, warning_count
 from knifegrip.control.wiring import Wiring
 
@@ -47,7 +48,7 @@ def hold_and_settle(
     # The point and the butt are the knife's extreme points along its axis: any rigid motion
     # moves one of them at least as far as it moves the centre of mass.
     probes = np.array([point_p0(scene.config.knife), handle_end(scene.config.knife)])
-    start_probes = start_pos + probes @ start_rot.T
+    start_probes = probe_points(start_pos, start_rot, probes)
     ft_site = model.site(FT_SITE).id
     adr = wiring.sensors.layout.force_adr
     steps = int(round(duration / model.opt.timestep))
@@ -67,13 +68,10 @@ def hold_and_settle(
         if k >= steps - tail:
             ft_sum += data.site_xmat[ft_site].reshape(3, 3) @ data.sensordata[adr : adr + 3]
     rot = data.xmat[knife].reshape(3, 3)
-    probes_now = data.xpos[knife] + probes @ rot.T
-    motion = float(np.max(np.linalg.norm(probes_now - start_probes, axis=1)))
-    cos = np.clip((np.trace(rot @ start_rot.T) - 1) / 2, -1.0, 1.0)
     return SettleResult(
         duration_s=duration,
-        knife_motion_m=motion,
-        knife_rotation_deg=float(np.degrees(np.arccos(cos))),
+        knife_motion_m=probe_motion(data.xpos[knife], rot, probes, start_probes),
+        knife_rotation_deg=turn_deg(rot, start_rot),
         ft_force_world=ft_sum / tail,
         max_arm_torque_fraction=worst,
         warnings=warning_count(data),

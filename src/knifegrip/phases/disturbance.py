@@ -18,7 +18,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from knifegrip.world.scene import warning_count
 
@@ -72,9 +71,7 @@ def survives(ep, snap: tuple, direction: str, magnitude: float, settings: Distur
     ep.data.xfrc_applied[body] = 0.0
     for _ in range(round(s.recover / dt)):
         ep.tick("hold_present", target)
-    p, R = ep.knife_in_palm()
-    moved = float(np.linalg.norm(p - ref_p))
-    turned = float(np.degrees(np.linalg.norm(Rotation.from_matrix(R @ ref_R.T).as_rotvec())))
+    moved, turned = ep.drift_in_palm(ref_p, ref_R)
     touching = bool(ep.reading.tactile_normal_force.sum() > 0.0)
     unstable = warning_count(ep.data) != warned or float(ep.data.time) < t0
     ep.log.n, ep.observer = n0, observer

@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from knifegrip import jit
 from knifegrip.control.arm_controller import PoseTarget
@@ -101,9 +100,4 @@ def still(position: np.ndarray, rotation: np.ndarray) -> PoseTarget:
     return PoseTarget(position=np.array(position, dtype=float), rotation=np.array(rotation, dtype=float))
 
 
-def rotation_deg(R: np.ndarray) -> float:
-    """The angle of the rotation matrix `R` [deg] (scipy's rotation vector)."""
-    return float(np.degrees(np.linalg.norm(Rotation.from_matrix(R).as_rotvec())))
-
-
-__all__ = ["rotation_deg", "TurnAbout", "rotation_matrix", "still"]
+__all__ = ["TurnAbout", "rotation_matrix", "still"]

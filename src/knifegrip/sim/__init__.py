@@ -1,1 +1,0 @@
-"""sim layer of knifegrip."""
