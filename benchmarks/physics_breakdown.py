@@ -29,7 +29,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from knifegrip import bench
+from knifegrip import bench, step_recorder
 from knifegrip.phases.pivot_run import PHASES
 from knifegrip.world.scene import KNIFE_BODY
 
@@ -61,12 +61,12 @@ def _replayed(rec) -> Iterator[tuple[int, mujoco.MjData]]:
     its ctrl set (restores and applied forces at their steps); the caller steps."""
     model, n = rec.model, rec.n
     data = mujoco.MjData(model)
-    mujoco.mj_setState(model, data, rec.initial, bench.STATE)
+    mujoco.mj_setState(model, data, rec.initial, step_recorder.STATE)
     events = sorted(set(rec.restores) | set(rec.applied))
     bounds = [0, *[k for k in events if 0 < k < n], n]
     for a, b in zip(bounds[:-1], bounds[1:]):
         if a in rec.restores:
-            mujoco.mj_setState(model, data, rec.restores[a], bench.STATE)
+            mujoco.mj_setState(model, data, rec.restores[a], step_recorder.STATE)
         if a in rec.applied:
             data.qfrc_applied[:], data.xfrc_applied[:] = rec.applied[a]
         for k in range(a, b):
@@ -93,7 +93,7 @@ def replay(rec, knife_body: int) -> dict:
         for g1, g2 in data.contact.geom[:data.ncon]:
             kinds[k][_pair_kind(model, int(g1), int(g2), knife_body)] += 1
     final = np.zeros_like(rec.final)
-    mujoco.mj_getState(model, data, final, bench.STATE)
+    mujoco.mj_getState(model, data, final, step_recorder.STATE)
     return {"stages_us": stages, "ncon": ncon, "nefc": nefc, "niter": niter, "nevals": nevals, "wall_us": 1e6 * wall,
             "kinds": kinds, "retraced": bool(np.array_equal(final, rec.final))}
 
@@ -144,11 +144,11 @@ WHAT_IF = {
 def sample_states(rec, every: int) -> dict[int, tuple]:
     """Every `every`-th step's state (with its ctrl and applied forces), replaying the episode."""
     model, out = rec.model, {}
-    size = mujoco.mj_stateSize(model, bench.STATE)
+    size = mujoco.mj_stateSize(model, step_recorder.STATE)
     for k, data in _replayed(rec):
         if k % every == 0:
             state = np.zeros(size)
-            mujoco.mj_getState(model, data, state, bench.STATE)
+            mujoco.mj_getState(model, data, state, step_recorder.STATE)
             out[k] = (state, data.ctrl.copy(), data.qfrc_applied.copy(), data.xfrc_applied.copy())
         mujoco.mj_step(model, data)
     return out
@@ -174,7 +174,7 @@ def what_if(rec, every: int = 40, sweeps: int = 5) -> dict:
                 total = 0.0
                 for k in ks:
                     state, ctrl, qfrc, xfrc = samples[k]
-                    mujoco.mj_setState(model, data, state, bench.STATE)
+                    mujoco.mj_setState(model, data, state, step_recorder.STATE)
                     data.ctrl[:], data.qfrc_applied[:], data.xfrc_applied[:] = ctrl, qfrc, xfrc
                     t0 = time.perf_counter()
                     mujoco.mj_step(model, data)
@@ -207,7 +207,7 @@ def main() -> int:
     p.add_argument("--what-if", action="store_true", help="also step sampled states under other solver options")
     args = p.parse_args()
     scen = bench.scenario(args.knife, phases="all")
-    rec = bench._instrumented(scen).recorder
+    rec = step_recorder.instrumented(scen).recorder
     knife_body = rec.model.body(KNIFE_BODY).id
     mujoco.set_mjcb_time(_clock())
     try:

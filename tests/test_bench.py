@@ -7,7 +7,7 @@ import pytest
 
 import mujoco
 
-from knifegrip import bench
+from knifegrip import bench, step_recorder
 from knifegrip.cli import main
 from knifegrip.scenario import Scenario, override
 from knifegrip.phases.pivot_run import PHASES
@@ -16,7 +16,7 @@ from knifegrip.phases.pivot_run import PHASES
 @pytest.fixture(scope="module")
 def recorded():
     """Phase 1 only: every step a control tick, no restore (phase 2 has its own test below)."""
-    return bench._instrumented(bench.scenario("chef", "pivot"))
+    return step_recorder.instrumented(bench.scenario("chef", "pivot"))
 
 
 def test_the_bench_runs_the_default_episode_of_knifegrip_run():
@@ -33,7 +33,7 @@ def test_replaying_the_recorded_ctrl_retraces_the_episode(recorded):
     assert rec.n == len(rec.tick_phase) and rec.n > 4000
     assert rec.control[: rec.n].all() and not rec.restores  # phase 1: every step is a control tick
     assert mujoco.mj_step is rec._step and mujoco.mj_setState is rec._set  # unwrapped after
-    _, identical, _ = bench._replay(rec)
+    _, identical, _ = step_recorder.replay(rec)
     assert identical
 
 
@@ -41,7 +41,7 @@ def test_a_perturbed_ctrl_does_not_retrace(recorded):
     rec = recorded.recorder
     rec.ctrl[rec.n // 2, 0] += 1e-9
     try:
-        _, identical, _ = bench._replay(rec)
+        _, identical, _ = step_recorder.replay(rec)
     finally:
         rec.ctrl[rec.n // 2, 0] -= 1e-9
     assert not identical
@@ -61,18 +61,18 @@ def test_phase_2_is_recorded_with_its_restore_and_retraced():
     """With the paper's release tried (a what-if from a saved state, off by default) phase 2
     rewinds once; the replay sets the same state at the same step and still ends bit for bit
     where the episode ended."""
-    inst = bench._instrumented(override(bench.scenario("chef", "all"), {"grasp.try_release": True}))
+    inst = step_recorder.instrumented(override(bench.scenario("chef", "all"), {"grasp.try_release": True}))
     rec = inst.recorder
     assert rec.restores and not rec.control[min(rec.restores)]  # the step after a restore has no tick
     assert set(PHASES) < set(inst.phase_us)
-    _, identical, _ = bench._replay(rec)
+    _, identical, _ = step_recorder.replay(rec)
     assert identical
 
 
 def test_the_default_episode_never_sets_the_simulation_state_after_reset():
     """Honest physics: every phase of the default episode (the disturbance search aside, whose
     trials start from the restored held state by the issue's definition) only steps."""
-    inst = bench._instrumented(bench.scenario("chef", "all"))
+    inst = step_recorder.instrumented(bench.scenario("chef", "all"))
     assert inst.report["success"] and not inst.recorder.restores
     assert "release" not in inst.phase_us
 

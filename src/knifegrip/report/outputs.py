@@ -22,21 +22,41 @@ import json
 import sys
 from pathlib import Path
 from types import TracebackType
+from typing import Protocol
 
 import mujoco
 
 from knifegrip.errors import InputError
+from knifegrip.phases.machine import TickObserver
+from knifegrip.phases.observers import fan_out
+from knifegrip.record.episode_log import EpisodeLog, load_timeseries
 from knifegrip.report.html import FINAL_GRASP_PNG, REPORT_HTML, VIDEO_MP4, write_html_report
 from knifegrip.report.render import RenderError, check_camera, render_final_grasp
 from knifegrip.report.video import VideoRecorder
 from knifegrip.report.viewer import LiveViewer
-from knifegrip.scenario import OutputsScenario
-from knifegrip.record.episode_log import EpisodeLog, load_timeseries
-from knifegrip.phases.observers import fan_out
-from knifegrip.phases.machine import TickObserver
+from knifegrip.world.scene import Camera
 
 TIMESERIES_NPZ = "timeseries.npz"
 REPORT_JSON = "report.json"
+
+
+class OutputOptions(Protocol):
+    """What a run writes besides its report (`knifegrip.scenario_sections.OutputsScenario` is one)."""
+
+    @property
+    def video(self) -> bool:
+        """Whether to write episode.mp4."""
+        ...
+
+    @property
+    def html(self) -> bool:
+        """Whether to write report.html and the final picture."""
+        ...
+
+    @property
+    def camera(self) -> Camera:
+        """The camera of the video, the final picture and the viewer."""
+        ...
 
 
 class RunOutputs:
@@ -53,7 +73,7 @@ class RunOutputs:
         RenderError: no offscreen GL for the video.
     """
 
-    def __init__(self, model: mujoco.MjModel, out_dir: Path | None, options: OutputsScenario, *,
+    def __init__(self, model: mujoco.MjModel, out_dir: Path | None, options: OutputOptions, *,
                  view_speed: float | None = None) -> None:
         check_camera(model, options.camera)
         self._model = model
@@ -148,4 +168,4 @@ def regenerate(out_dir: Path) -> list[Path]:
     return [*plot_timeseries(ts, out_dir), write_html_report(report, out_dir)]
 
 
-__all__ = ["RunOutputs", "regenerate"]
+__all__ = ["OutputOptions", "RunOutputs", "regenerate"]
