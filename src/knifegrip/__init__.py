@@ -3,9 +3,10 @@
 Implements Xue & Jia, "Gripping a Kitchen Knife on the Cutting Board", in MuJoCo.
 The package is layered one way only::
 
-    geometry -> planning -> mechanics -> control -> sim -> cli, report
+    base (errors, jit, _kernels, mujoco_c) -> geometry -> world -> mechanics -> planning
+        -> control -> record -> phases -> report -> scenario, episode, sweep, bench, cli
 
-and each layer imports only from the layers before it.
+and each layer imports only from the layers before it (tests/test_layering.py).
 """
 
 __version__ = "0.1.0"

@@ -61,6 +61,11 @@ class RobotModel:
         """Coriolis, centrifugal and gravity forces c(q, qd) (nv,)."""
         return self.data.qfrc_bias
 
+    def body_pose(self, body_id: int) -> tuple[np.ndarray, np.ndarray]:
+        """Position [m] and orientation (3x3) of a body at the sensed state (copies)."""
+        d = self.data
+        return d.xpos[body_id].copy(), d.xmat[body_id].reshape(3, 3).copy()
+
     def site_jacobian(self, site_id: int) -> np.ndarray:
         """(6, nv) Jacobian of a site: rows 0-2 linear, 3-5 angular, world frame."""
         jac = np.zeros((6, self.nv))

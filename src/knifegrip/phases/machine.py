@@ -17,9 +17,10 @@ row, the observer, the physics step, the next reading). One tick::
 
 A phase uses the hooks it needs: phase 2's complete before a tick (`done`), phase 1's decide
 after the controller (`advance`), as their controllers were written. A new phase is a small
-class and one line in its half's table (`knifegrip.phases.pivot_run.PIVOT_PHASES`,
-`knifegrip.phases.grasp_run.PHASES2`). The loop allocates nothing and builds no dict per tick:
-per phase it is a handful of method calls.
+class and one line in its half's table (`PIVOT_PHASES` in `knifegrip.phases.pivot_run`, whose
+order `advance` follows; `GRASP_PHASES` in `knifegrip.phases.grasp_run`, whose route
+`run_power_grasp` says when it runs). The loop allocates nothing and builds no dict per tick: a
+tick is a handful of method calls on its phase.
 """
 
 from __future__ import annotations
@@ -31,7 +32,10 @@ from typing import Any, ClassVar, Protocol
 
 import mujoco
 
-TickObserver = Callable[[mujoco.MjData, str, Any, int], None]
+from knifegrip.record.episode_log import EpisodeLog
+from knifegrip.record.grasp_log import GraspLog
+
+TickObserver = Callable[[mujoco.MjData, str, EpisodeLog | GraspLog, int], None]
 """Called once per control tick, after the tick's `ctrl` is set and logged and before the
 step, with (data, phase name, log, row of the log). For video, live progress, viewers and
 benchmarks: it must only read `data` (the episode's result must not depend on who watches)."""

@@ -122,8 +122,7 @@ class PivotEpisode:
 
     def palm_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """The palm's position [m] and orientation in the robot model (copies)."""
-        d = self.robot.data
-        return d.xpos[self.palm_id].copy(), d.xmat[self.palm_id].reshape(3, 3).copy()
+        return self.robot.body_pose(self.palm_id)
 
     # -- the machine's side -------------------------------------------------------------
     def running(self) -> bool:
