@@ -3,10 +3,10 @@
 Run: .venv/bin/python benchmarks/foundation.py
 """
 import numpy as np
-from knifegrip.geometry import resolve_knife, BUILTIN_KNIVES, mass_properties
-from knifegrip.world.scene import SceneConfig, compile_scene
-from knifegrip.phases.settle import hold_and_settle
 from knifegrip.control.wiring import wire
+from knifegrip.geometry import resolve_knife, BUILTIN_KNIVES, mass_properties
+from knifegrip.phases.settle import hold_and_settle
+from knifegrip.world.scene import SceneConfig, compile_scene
 from knifegrip.world.ur10 import ur10_fk
 print("| knife | mass [g] | mass err | com err [mm] | inertia err | settle motion [mm] | settle rot [deg] | F/T rel. err |")
 print("|---|---|---|---|---|---|---|---|")

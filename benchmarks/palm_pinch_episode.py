@@ -27,9 +27,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import palm_pinch_search as search  # noqa: E402
 
 from knifegrip.geometry import handle_end, resolve_knife  # noqa: E402
-from knifegrip.report.pivot_report import judge, pivot_metrics  # noqa: E402
-from knifegrip.phases.pivot_settings import PivotSettings  # noqa: E402
 from knifegrip.phases.pivot_run import run_pivot  # noqa: E402
+from knifegrip.phases.pivot_settings import PivotSettings  # noqa: E402
+from knifegrip.report.pivot_report import judge, pivot_metrics  # noqa: E402
 from knifegrip.world.scene import SceneConfig, compile_scene  # noqa: E402
 
 

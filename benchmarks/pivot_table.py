@@ -12,10 +12,10 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 
 from knifegrip.geometry import BUILTIN_KNIVES, resolve_knife
+from knifegrip.phases.pivot_run import run_pivot
+from knifegrip.phases.pivot_settings import PivotSettings
 from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
 from knifegrip.world.contact import ContactSettings
-from knifegrip.phases.pivot_settings import PivotSettings
-from knifegrip.phases.pivot_run import run_pivot
 from knifegrip.world.scene import SceneConfig, compile_scene
 
 

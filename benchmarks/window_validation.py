@@ -54,12 +54,12 @@ from knifegrip.mechanics.squeeze_window import (
     squeeze_window,
     with_upper_bound,
 )
-from knifegrip.planning.pivot_path import plan_pivot
-from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
-from knifegrip.world.contact import ContactSettings
-from knifegrip.record.episode_log import EpisodeLog
 from knifegrip.phases.pivot_run import PHASES, PivotRun, run_pivot
 from knifegrip.phases.pivot_settings import PivotSettings
+from knifegrip.planning.pivot_path import plan_pivot
+from knifegrip.record.episode_log import EpisodeLog
+from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
+from knifegrip.world.contact import ContactSettings
 from knifegrip.world.scene import Scene, SceneConfig, compile_scene
 
 CASES = (

@@ -9,8 +9,8 @@ import mujoco
 
 from knifegrip import bench, step_recorder
 from knifegrip.cli import main
-from knifegrip.scenario import Scenario, override
 from knifegrip.phases.pivot_run import PHASES
+from knifegrip.scenario import Scenario, override
 
 
 @pytest.fixture(scope="module")

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from knifegrip.cli import main
+from knifegrip.phases.pivot_run import PHASES
+from knifegrip.record.episode_log import EpisodeLog
 from knifegrip.report.html import write_html_report
 from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.report.plots import PLOTS
 from knifegrip.report.render import RenderError
-from knifegrip.record.episode_log import EpisodeLog
-from knifegrip.phases.pivot_run import PHASES
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")

@@ -8,11 +8,11 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from knifegrip.geometry import handle_end
-from knifegrip.scenario import Scenario
-from knifegrip.record.grasp_links import PALM_LINKS
-from knifegrip.phases.pivot_run import run_pivot
-from knifegrip.phases.grasp_settings import GraspSettings
 from knifegrip.phases.grasp_run import run_power_grasp
+from knifegrip.phases.grasp_settings import GraspSettings
+from knifegrip.phases.pivot_run import run_pivot
+from knifegrip.record.grasp_links import PALM_LINKS
+from knifegrip.scenario import Scenario
 from knifegrip.world.scene import compile_scene
 
 

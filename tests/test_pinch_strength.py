@@ -6,15 +6,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from knifegrip.geometry import resolve_knife
-from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
-from knifegrip.planning.grasp_plan import PINCH_FAMILIES, placement_qpos
-from knifegrip.mechanics.pinch_strength import STRENGTH_MARGIN, pinch_strength
-from knifegrip.planning.pinch_plan import fingertip_points
-from knifegrip.phases.pivot_settings import PivotSettings
-from knifegrip.phases.pivot_run import run_pivot
-from knifegrip.world.scene import SceneConfig, compile_scene
 from knifegrip.control.wiring import wire
+from knifegrip.geometry import resolve_knife
+from knifegrip.mechanics.pinch_strength import STRENGTH_MARGIN, pinch_strength
+from knifegrip.phases.pivot_run import run_pivot
+from knifegrip.phases.pivot_settings import PivotSettings
+from knifegrip.planning.grasp_plan import PINCH_FAMILIES, placement_qpos
+from knifegrip.planning.pinch_plan import fingertip_points
+from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
+from knifegrip.world.scene import SceneConfig, compile_scene
 
 
 @pytest.fixture(scope="module")

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from knifegrip.geometry import resolve_knife
-from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
-from knifegrip.planning.grasp_plan import PINCH_FAMILIES
 from knifegrip.phases.pivot_run import PHASES, run_pivot
 from knifegrip.phases.pivot_settings import PivotSettings
+from knifegrip.planning.grasp_plan import PINCH_FAMILIES
+from knifegrip.report.pivot_report import PivotLimits, judge, pivot_metrics
 from knifegrip.world.scene import SceneConfig, compile_scene
 
 

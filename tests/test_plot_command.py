@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from knifegrip.cli import main
-from knifegrip.report.plots import PLOTS
-from knifegrip.record.episode_log import EpisodeLog
 from knifegrip.phases.pivot_run import PHASES
+from knifegrip.record.episode_log import EpisodeLog
+from knifegrip.report.plots import PLOTS
 
 
 def _run_dir(path):

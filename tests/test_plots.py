@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from knifegrip.report.plots import DPI, FIGSIZE, PLOTS, plot_timeseries
 from knifegrip.record.episode_log import TIMESERIES_FIELDS, EpisodeLog, TimeSeries, load_timeseries
+from knifegrip.report.plots import DPI, FIGSIZE, PLOTS, plot_timeseries
 
 PHASES = ("settle", "squeeze", "pivot")
 DT = 0.002  # control period [s]

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from knifegrip.scenario import Scenario
-from knifegrip.phases.pivot_run import run_pivot
-from knifegrip.phases.grasp_settings import GraspSettings
 from knifegrip.phases.grasp_run import run_power_grasp
+from knifegrip.phases.grasp_settings import GraspSettings
+from knifegrip.phases.pivot_run import run_pivot
+from knifegrip.scenario import Scenario
 from knifegrip.world.scene import compile_scene
 
 

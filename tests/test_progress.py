@@ -5,9 +5,9 @@ import io
 import numpy as np
 from rich.console import Console
 
+from knifegrip.phases.pivot_run import PHASES
 from knifegrip.progress import CHECK_EVERY, MAX_RATE_HZ, LiveProgress, progress_line
 from knifegrip.record.episode_log import EpisodeLog
-from knifegrip.phases.pivot_run import PHASES
 
 
 def _log(n: int) -> EpisodeLog:

@@ -13,10 +13,10 @@ import pytest
 from rich.console import Console
 
 from knifegrip.episode import run_scenario
+from knifegrip.phases.observers import fan_out
 from knifegrip.progress import LiveProgress
 from knifegrip.report.video import FPS
 from knifegrip.scenario import Scenario, override
-from knifegrip.phases.observers import fan_out
 from knifegrip.sweep.worker import default_episode
 
 SHORT = {"timing.settle": 0.1, "timing.approach": 0.3, "timing.descend": 0.2, "timing.close": 0.2,

@@ -10,11 +10,11 @@ import pytest
 from knifegrip.control.arm_controller import ArmControllerConfig
 from knifegrip.errors import InputError
 from knifegrip.geometry import BUILTIN_KNIVES
+from knifegrip.phases.grasp_settings import GraspSettings
+from knifegrip.phases.pivot_settings import PivotSettings
 from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.scenario import Scenario, load_scenario, override, scenario_from_mapping, scenario_to_toml
 from knifegrip.world.contact import ContactSettings
-from knifegrip.phases.pivot_settings import PivotSettings
-from knifegrip.phases.grasp_settings import GraspSettings
 
 KNIFE_FILE = Path(__file__).parent / "data" / "knives" / "my-chef.toml"
 

@@ -4,11 +4,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from knifegrip.control.wiring import wire
 from knifegrip.geometry import BUILTIN_KNIVES, mass_properties, resolve_knife
+from knifegrip.phases.settle import hold_and_settle
 from knifegrip.world.contact import ContactSettings
 from knifegrip.world.scene import SceneConfig, compile_scene
-from knifegrip.phases.settle import hold_and_settle
-from knifegrip.control.wiring import wire
 
 
 @pytest.fixture(scope="module")

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from knifegrip.control.tip_hold import TipChain, TipHold
+from knifegrip.control.wiring import wire
 from knifegrip.geometry import resolve_knife
 from knifegrip.world.scene import SceneConfig, compile_scene
 from knifegrip.world.shadow_hand import FINGER_JOINTS, HAND_JOINTS
-from knifegrip.control.wiring import wire
 
 FINGERS = ("mf", "rf", "lf")
 

@@ -11,10 +11,10 @@ import pytest
 
 from knifegrip.cli import main
 from knifegrip.geometry import resolve_knife
+from knifegrip.phases.pivot_run import run_pivot
+from knifegrip.phases.pivot_settings import PivotSettings, PivotTiming
 from knifegrip.report.render import RenderError
 from knifegrip.report.video import FPS, VideoRecorder
-from knifegrip.phases.pivot_settings import PivotSettings, PivotTiming
-from knifegrip.phases.pivot_run import run_pivot
 from knifegrip.world.scene import SceneConfig, compile_scene
 
 SHORT = PivotTiming(settle=0.3, approach=0.5, descend=0.3, close=0.3, preload=0.2, t01=0.3, t12=0.4, hold=0.1)

@@ -32,13 +32,13 @@ import numpy as np
 
 from knifegrip import __version__
 from knifegrip.geometry import mass_properties
+from knifegrip.phases.machine import TickObserver
+from knifegrip.phases.observers import fan_out
+from knifegrip.record.episode_log import EpisodeLog
 from knifegrip.report.grasp_report import judge_grasp
 from knifegrip.report.knife_summary import knife_summary
 from knifegrip.report.outputs import RunOutputs
 from knifegrip.scenario import Scenario, scenario_to_toml
-from knifegrip.record.episode_log import EpisodeLog
-from knifegrip.phases.observers import fan_out
-from knifegrip.phases.machine import TickObserver
 from knifegrip.world.scene import Scene, compile_scene
 
 TIMING_KEYS = ("timing",)

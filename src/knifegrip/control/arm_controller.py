@@ -54,11 +54,11 @@ import mujoco
 import numpy as np
 
 from knifegrip import jit
-from knifegrip.mujoco_c import mj_fullM, mj_jac, mj_jacDot, mj_jacSite, mju_mat2Quat, mju_subQuat
 from knifegrip.control.robot_model import evaluate_sensed_state, load_sensed_state
 from knifegrip.control.sensing import Reading, SensorLayout
 from knifegrip.errors import ParameterError
 from knifegrip.geometry.fixed_order import cholesky_solve, gram_cols, mat3_vec, matvec, matvec_t_cols
+from knifegrip.mujoco_c import mj_fullM, mj_jac, mj_jacDot, mj_jacSite, mju_mat2Quat, mju_subQuat
 from knifegrip.planning.timing import quintic_profile
 
 LoadCompensation = Literal["sensor", "model", "none"]

@@ -30,10 +30,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from knifegrip import jit
-from knifegrip.mujoco_c import mj_jac
 from knifegrip.control.robot_model import RobotModel
 from knifegrip.control.sensing import Reading
 from knifegrip.geometry.fixed_order import mat3_vec, matvec
+from knifegrip.mujoco_c import mj_jac
 from knifegrip.world.fingertip import FingertipPoint
 
 

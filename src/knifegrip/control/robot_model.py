@@ -18,8 +18,8 @@ import mujoco
 import numpy as np
 
 from knifegrip import jit
-from knifegrip.mujoco_c import mj_comPos, mj_comVel, mj_crb, mj_kinematics, mj_passive, mj_rne
 from knifegrip.control.sensing import Reading, SensorLayout
+from knifegrip.mujoco_c import mj_comPos, mj_comVel, mj_crb, mj_kinematics, mj_passive, mj_rne
 
 
 class RobotModel:

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from knifegrip.world.motors import ActuatorMap
 from knifegrip.control.robot_model import RobotModel
 from knifegrip.control.sensing import SensorLayout, Sensors
+from knifegrip.world.motors import ActuatorMap
 from knifegrip.world.scene import FORCE_SENSOR, KNIFE_BODY, TORQUE_SENSOR, Scene
 from knifegrip.world.shadow_hand import COUPLED_JOINTS, HAND_JOINTS, hand_collision_geoms
 from knifegrip.world.ur10 import UR10_JOINTS

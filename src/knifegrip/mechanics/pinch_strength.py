@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from knifegrip.world.motors import ActuatorMap
 from knifegrip.world.fingertip import FingertipPoint
+from knifegrip.world.motors import ActuatorMap
 
 STRENGTH_MARGIN = 0.8
 """Share of a motor's range the squeeze may use [1]: the same 20 % reserve as the desired forces'

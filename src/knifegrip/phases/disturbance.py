@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from knifegrip.phases.grasp_episode import GraspEpisode
 from knifegrip.world.scene import warning_count
 
 DIRECTIONS = ("+x_N", "-x_N", "+y_N", "-y_N", "+z_N", "-z_N",
@@ -27,6 +28,8 @@ DIRECTIONS = ("+x_N", "-x_N", "+y_N", "-y_N", "+z_N", "-z_N",
 
 @dataclass(frozen=True)
 class DisturbanceSettings:
+    """The pulses of the test and how the knife is judged after them."""
+
     pulse: float = 0.5
     """[s]"""
     recover: float = 1.0
@@ -51,7 +54,7 @@ def _wrench(direction: str, magnitude: float, knife_rot: np.ndarray) -> np.ndarr
     return out
 
 
-def survives(ep, snap: tuple, direction: str, magnitude: float, settings: DisturbanceSettings) -> dict:
+def survives(ep: GraspEpisode, snap: tuple, direction: str, magnitude: float, settings: DisturbanceSettings) -> dict:
     """One trial from the held state `snap`: does the knife come back after the pulse?
     ``unstable``: the simulation diverged during the trial (then not ``ok``)."""
     s = settings
@@ -80,7 +83,7 @@ def survives(ep, snap: tuple, direction: str, magnitude: float, settings: Distur
     return {"ok": ok, "moved_m": moved, "turned_deg": turned, "unstable": unstable}
 
 
-def disturbance_limits(ep, settings: DisturbanceSettings = DisturbanceSettings()) -> dict:
+def disturbance_limits(ep: GraspEpisode, settings: DisturbanceSettings = DisturbanceSettings()) -> dict:
     """Per direction the largest magnitude survived (bisection), with the search's resolution.
     A direction whose upper end is survived reports that end (a lower bound); the trials whose
     simulation diverged are listed (direction, magnitude)."""

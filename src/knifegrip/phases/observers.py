@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import mujoco
 
-from knifegrip.record.episode_log import EpisodeLog
 from knifegrip.phases.machine import TickObserver
+from knifegrip.record.episode_log import EpisodeLog
 
 
 def fan_out(*observers: TickObserver | None) -> TickObserver | None:

@@ -13,10 +13,10 @@ import mujoco
 import numpy as np
 
 from knifegrip.control.joint_hold import JointHold
+from knifegrip.control.wiring import Wiring
 from knifegrip.geometry import handle_end, point_p0
 from knifegrip.geometry.motion import probe_motion, probe_points, turn_deg
 from knifegrip.world.scene import FT_SITE, Scene, warning_count
-from knifegrip.control.wiring import Wiring
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from knifegrip.record.episode_log import TIMESERIES_FIELDS, EpisodeLog, FieldSpec
-from knifegrip.record.grasp_log import GraspLog
 from knifegrip.record.grasp_links import CONTACT_N
+from knifegrip.record.grasp_log import GraspLog
 
 
 def merged_fields(n_links: int) -> dict[str, FieldSpec]:

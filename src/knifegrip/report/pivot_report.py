@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from knifegrip.report.grasp_report import mujoco_warned
-from knifegrip.record.episode_log import EpisodeLog
 from knifegrip.phases.pivot_run import PHASES, PivotRun
+from knifegrip.record.episode_log import EpisodeLog
+from knifegrip.report.grasp_report import mujoco_warned
 
 
 @dataclass(frozen=True)
