@@ -119,3 +119,32 @@ def test_no_import_circle() -> None:
 def test_the_layers_are_the_package_s_directories() -> None:
     folders = {p.name for p in SRC.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
     assert folders == set(LAYERS) | {"sweep"}
+
+
+def test_the_record_reads_back_without_the_phases(tmp_path: Path) -> None:
+    """What an episode leaves is read back (a time series, phase 2's metrics) without importing the
+    episode's phases or controllers."""
+    import subprocess  # noqa: PLC0415
+    import sys  # noqa: PLC0415
+
+    code = ("import sys, numpy as np\n"
+            "from knifegrip.record.episode_log import EpisodeLog, load_timeseries\n"
+            "from knifegrip.record.grasp_log import GraspLog, GraspNotes\n"
+            "from knifegrip.record.grasp_metrics import grasp_metrics\n"
+            "log = EpisodeLog(3, phase_names=('a',))\n"
+            "log.t[0] = 1.0\n"
+            "log.commit(0)\n"
+            f"assert load_timeseries(log.save({str(tmp_path / 'ts.npz')!r})).n == 1\n"
+            "g = GraspLog(4, 2, ('wrap', 'cage', 'release', 'reorient', 'enclose', 'tighten', 'palm_seat', 'rewrap',"
+            " 'lift', 'present', 'hold_present'))\n"
+            "g.link_names = ['rh_C_palm0', 'rh_C_thdistal']\n"
+            "g.knife_rot[:] = np.eye(3)\n"
+            "g.palm_rot[:] = np.eye(3)\n"
+            "g.n = 4\n"
+            "m = grasp_metrics(g, np.zeros((2, 3)), GraspNotes(), 0)\n"
+            "assert m['wrap_knife_motion_m'] == 0.0 and m['phase2_mujoco_warnings'] == 0\n"
+            "loaded = [n for n in sys.modules if n.startswith(('knifegrip.phases', 'knifegrip.control'))]\n"
+            "assert not loaded, loaded\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={
+        "PYTHONPATH": str(SRC.parent), "KNIFEGRIP_JIT": "0", "PATH": "/usr/bin:/bin"})
+    assert done.returncode == 0, done.stderr

@@ -75,7 +75,13 @@ class PivotTurn:
         """The references once frozen (they no longer change)."""
         self.frozen = False
         self.tau_path = 0.0
-        self.desired: tuple = ()
+        """This tick's path time [s] (the frozen one once frozen)."""
+        self.sample = None
+        """This tick's desired knife state (`PivotSample`)."""
+        self.target: PoseTarget | None = None
+        """This tick's palm target."""
+        self.f0_d, self.f1_d, self.f2_d = 0.0, np.zeros(3), np.zeros(3)
+        """This tick's desired board force [N] and thumb and index forces [N]."""
 
     def control(self, ep: PivotEpisode, searching: bool) -> None:
         """This tick's arm and hand torques; `searching`: the path may go on past its planned
@@ -130,16 +136,15 @@ class PivotTurn:
         aim1, aim2 = desired - self.steer_kp * err - self.steer_ki * self.err_sum
         ep.cmd = FingerCommand(aim1, aim2, n1, ep.squeeze, f1_d, f2_d, v1, v2)
         ep.hand_tau = ep.pinch.joint_torques(reading, ep.cmd, robot_updated=True)
-        self.frozen, self.tau_path = frozen, tau_path
-        self.desired = (sample, f0_d, f1_d, f2_d, target)
+        self.frozen, self.tau_path, self.sample, self.target = frozen, tau_path, sample, target
+        self.f0_d, self.f1_d, self.f2_d = f0_d, f1_d, f2_d
 
     def record(self, ep: PivotEpisode, row: int) -> None:
         """The desired forces and pose, the palm's target and pose, of this tick's row."""
-        log = ep.log
-        sample, f0_d, f1_d, f2_d, target = self.desired
-        log.f0_des[row] = f0_d
-        log.f1_des[row] = f1_d
-        log.f2_des[row] = f2_d
+        log, sample, target = ep.log, self.sample, self.target
+        log.f0_des[row] = self.f0_d
+        log.f1_des[row] = self.f1_d
+        log.f2_des[row] = self.f2_d
         log.c_des[row] = sample.c
         log.R_des[row] = sample.R
         log.omega_des[row] = sample.omega
