@@ -47,6 +47,8 @@ STOPS = ("grasp", "hold")
 
 @dataclass
 class GraspRun:
+    """What phase 2 hands to the report: its outcome, its phases, its log and metrics."""
+
     success: bool
     reason: str
     grasp_type: str
