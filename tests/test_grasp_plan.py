@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from knifegrip.geometry import BUILTIN_KNIVES, choose_pinch_pair, pinch_at, resolve_knife
-from knifegrip.sim.grasp_plan import MIN_BOARD_CLEARANCE, MIN_KNIFE_CLEARANCE, MIN_REACH, plan_grasp
-from knifegrip.sim.placement import NORMAL_TOLERANCE, POSITION_TOLERANCE
-from knifegrip.sim.scene import SceneConfig, compile_scene
+from knifegrip.planning.grasp_plan import MIN_BOARD_CLEARANCE, MIN_KNIFE_CLEARANCE, MIN_REACH, plan_grasp
+from knifegrip.planning.placement import NORMAL_TOLERANCE, POSITION_TOLERANCE
+from knifegrip.world.scene import SceneConfig, compile_scene
 
 
 @pytest.mark.parametrize("name", BUILTIN_KNIVES)
@@ -44,7 +44,7 @@ def test_plan_meets_the_contact_equations_and_the_phase_two_checks(yaw):
 
 
 def test_a_deferred_approach_is_the_approach_the_full_plan_solves():
-    from knifegrip.sim.grasp_plan import with_approach
+    from knifegrip.planning.grasp_plan import with_approach
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
     data = scene.make_data()
@@ -60,8 +60,9 @@ def test_a_deferred_approach_is_the_approach_the_full_plan_solves():
 def test_approach_postures_are_found_where_one_jump_from_the_pinch_fails():
     # Sweep run 134 (nakiri at yaw 20°): a 12 mm back-off from the pinch posture in one jump
     # lands on a joint bound for two of the three ℓ candidates; continuation reaches it.
-    from knifegrip.sim.contact import ContactSettings
-    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
+    from knifegrip.world.contact import ContactSettings
+    from knifegrip.phases.pivot_settings import PivotSettings
+    from knifegrip.phases.pivot_run import run_pivot
 
     scene = compile_scene(SceneConfig(
         knife=resolve_knife("nakiri"),
@@ -109,7 +110,7 @@ def test_a_box_handle_has_no_pinch_pair():
 
 
 def test_a_cradle_pinch_moves_both_contacts_down_the_section_from_the_level_pinch():
-    from knifegrip.sim.grasp_plan import cradle_pinch, level_pinch
+    from knifegrip.planning.grasp_plan import cradle_pinch, level_pinch
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
     data = scene.make_data()
@@ -127,7 +128,7 @@ def test_a_cradle_pinch_moves_both_contacts_down_the_section_from_the_level_pinc
 def test_the_index_never_adducts_into_the_middle_finger():
     # The hand holds the middle finger at MFJ4 = 0, where the two proximal phalanges already
     # touch: an index posture with FFJ4 < 0 would press on it (placement.INDEX_ADDUCTION_LIMIT).
-    from knifegrip.sim.placement import INDEX_ADDUCTION_LIMIT, PLACEMENT_JOINTS
+    from knifegrip.planning.placement import INDEX_ADDUCTION_LIMIT, PLACEMENT_JOINTS
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("paring")))
     data = scene.make_data()

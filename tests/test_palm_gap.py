@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from knifegrip.geometry import resolve_knife
-from knifegrip.sim.grasp_plan import (
+from knifegrip.planning.grasp_plan import (
     BEHIND_HEEL_CANDIDATES,
     LINE_IN_PALM,
     PINCH_FAMILIES,
@@ -13,8 +13,8 @@ from knifegrip.sim.grasp_plan import (
     palm_rotation_for,
     plan_grasp,
 )
-from knifegrip.sim.placement import NOMINAL_FINGERS
-from knifegrip.sim.scene import SceneConfig, compile_scene
+from knifegrip.planning.placement import NOMINAL_FINGERS
+from knifegrip.world.scene import SceneConfig, compile_scene
 
 
 @pytest.fixture(scope="module")
@@ -55,8 +55,8 @@ def test_palm_measures_agree_with_a_direct_distance(chef):
     import mujoco
 
     from knifegrip.geometry import handle_end
-    from knifegrip.sim.grasp_plan import placement_qpos
-    from knifegrip.sim.pivot_geometry import PivotGeometryChecker, _turned
+    from knifegrip.planning.grasp_plan import placement_qpos
+    from knifegrip.planning.pivot_geometry import PivotGeometryChecker, _turned
 
     checker = PivotGeometryChecker(scene.model)
     g = plan.geometry
@@ -105,7 +105,8 @@ def test_line_in_knife_along_the_spine_normal_is_the_default_request(chef):
 
 
 def test_pivot_settings_pass_the_family_to_the_planner():
-    from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
+    from knifegrip.phases.pivot_settings import PivotSettings
+    from knifegrip.phases.pivot_run import run_pivot
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
     run = run_pivot(scene, PivotSettings(plan_options={**PINCH_FAMILIES["fingers"], "max_palm_gap": 0.005}))

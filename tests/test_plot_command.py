@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from knifegrip.cli import main
+from knifegrip.phases.pivot_run import PHASES
+from knifegrip.record.episode_log import EpisodeLog
 from knifegrip.report.plots import PLOTS
-from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.pivot_episode import PHASES
 
 
 def _run_dir(path):

@@ -5,9 +5,9 @@ import io
 import numpy as np
 from rich.console import Console
 
+from knifegrip.phases.pivot_run import PHASES
 from knifegrip.progress import CHECK_EVERY, MAX_RATE_HZ, LiveProgress, progress_line
-from knifegrip.sim.episode_log import EpisodeLog
-from knifegrip.sim.pivot_episode import PHASES
+from knifegrip.record.episode_log import EpisodeLog
 
 
 def _log(n: int) -> EpisodeLog:

@@ -3,11 +3,10 @@
 import numpy as np
 import pytest
 
-from knifegrip.control.wrist_hold import WRIST_DAMPING_RATIO, WRIST_SEPARATION, wrist_hold_gains
+from knifegrip.control.wiring import wire
+from knifegrip.control.wrist_hold import WRIST_COLUMNS, WRIST_DAMPING_RATIO, WRIST_SEPARATION, wrist_hold_gains
 from knifegrip.geometry import resolve_knife
-from knifegrip.sim.scene import SceneConfig, compile_scene
-from knifegrip.sim.shadow_hand import HAND_JOINTS, WRIST_JOINTS
-from knifegrip.sim.wiring import wire
+from knifegrip.world.scene import SceneConfig, compile_scene
 
 
 @pytest.fixture(scope="module")
@@ -19,9 +18,8 @@ def robot():
 
 
 def test_each_wrist_joint_is_a_critically_damped_mode_faster_than_the_arm_by_the_separation(robot):
-    columns = np.array([HAND_JOINTS.index(j) for j in WRIST_JOINTS])
-    kp, kd = wrist_hold_gains(robot, columns, 1000.0)
-    dofs = np.asarray(robot.layout.hand_dof)[columns]
+    kp, kd = wrist_hold_gains(robot, 1000.0)
+    dofs = np.asarray(robot.layout.hand_dof)[WRIST_COLUMNS]
     inertia = np.diag(robot.mass_matrix())[dofs]
     omega = np.sqrt(kp / inertia)
     np.testing.assert_allclose(omega, WRIST_SEPARATION * np.sqrt(1000.0), rtol=1e-12)
@@ -32,7 +30,6 @@ def test_each_wrist_joint_is_a_critically_damped_mode_faster_than_the_arm_by_the
 
 
 def test_a_slower_arm_gets_a_softer_wrist(robot):
-    columns = np.array([HAND_JOINTS.index(j) for j in WRIST_JOINTS])
-    fast, _ = wrist_hold_gains(robot, columns, 1000.0)
-    slow, _ = wrist_hold_gains(robot, columns, 250.0)
+    fast, _ = wrist_hold_gains(robot, 1000.0)
+    slow, _ = wrist_hold_gains(robot, 250.0)
     np.testing.assert_allclose(slow, fast / 4.0, rtol=1e-12)

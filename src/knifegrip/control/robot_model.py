@@ -18,8 +18,8 @@ import mujoco
 import numpy as np
 
 from knifegrip import jit
-from knifegrip.control.mujoco_c import mj_comPos, mj_comVel, mj_crb, mj_kinematics, mj_passive, mj_rne
 from knifegrip.control.sensing import Reading, SensorLayout
+from knifegrip.mujoco_c import mj_comPos, mj_comVel, mj_crb, mj_kinematics, mj_passive, mj_rne
 
 
 class RobotModel:
@@ -61,6 +61,11 @@ class RobotModel:
         """Coriolis, centrifugal and gravity forces c(q, qd) (nv,)."""
         return self.data.qfrc_bias
 
+    def body_pose(self, body_id: int) -> tuple[np.ndarray, np.ndarray]:
+        """Position [m] and orientation (3x3) of a body at the sensed state (copies)."""
+        d = self.data
+        return d.xpos[body_id].copy(), d.xmat[body_id].reshape(3, 3).copy()
+
     def site_jacobian(self, site_id: int) -> np.ndarray:
         """(6, nv) Jacobian of a site: rows 0-2 linear, 3-5 angular, world frame."""
         jac = np.zeros((6, self.nv))
@@ -95,7 +100,7 @@ def load_sensed_state(
 def evaluate_sensed_state(m, d, qpos, qvel, addresses, arm_q, arm_qd, hand_q, hand_qd, inertia, bias) -> None:
     """`load_sensed_state` on the private model's and data's addresses (m, d) and its qpos, qvel
     and qfrc_bias (`bias`); `addresses`: arm qpos | arm dofs | hand qpos | hand dofs (the
-    layout's `addresses`). MuJoCo's pipeline stages through `knifegrip.control.mujoco_c`."""
+    layout's `addresses`). MuJoCo's pipeline stages through `knifegrip.mujoco_c`."""
     na, nh = arm_q.shape[0], hand_q.shape[0]
     for k in range(na):
         qpos[addresses[k]] = arm_q[k]

@@ -19,7 +19,10 @@ from __future__ import annotations
 import numpy as np
 
 from knifegrip.control.robot_model import RobotModel
+from knifegrip.world.shadow_hand import HAND_JOINTS, WRIST_JOINTS
 
+WRIST_COLUMNS = np.array([HAND_JOINTS.index(j) for j in WRIST_JOINTS])
+"""The wrist joints' columns in the hand's joint vector."""
 WRIST_SEPARATION = 3.0
 """Ratio of the wrist hold's natural frequency to the arm's task-space one [-]: the usual factor
 that separates a fast inner mode from a slower loop acting through it (2 and 4 give the same
@@ -28,15 +31,15 @@ WRIST_DAMPING_RATIO = 1.0
 """Damping ratio of the wrist hold [-]: critically damped, the fastest settling without overshoot."""
 
 
-def wrist_hold_gains(robot: RobotModel, columns: np.ndarray, arm_kp: float, *,
+def wrist_hold_gains(robot: RobotModel, arm_kp: float, columns: np.ndarray = WRIST_COLUMNS, *,
                      separation: float = WRIST_SEPARATION,
                      damping_ratio: float = WRIST_DAMPING_RATIO) -> tuple[np.ndarray, np.ndarray]:
     """Stiffness [N m/rad] and damping [N m s/rad] of each wrist joint's hold (module docstring).
 
     Args:
         robot: the controller's robot model, updated with the sensed state (its inertia is read).
-        columns: the wrist joints' columns in the hand's joint vector.
         arm_kp: the arm's task-space position gain K_a,p [1/s²] (its largest diagonal entry).
+        columns: the wrist joints' columns in the hand's joint vector (`WRIST_COLUMNS`).
         separation: `WRIST_SEPARATION`.
         damping_ratio: `WRIST_DAMPING_RATIO`.
 
@@ -52,4 +55,4 @@ def wrist_hold_gains(robot: RobotModel, columns: np.ndarray, arm_kp: float, *,
     return kp, kd
 
 
-__all__ = ["WRIST_DAMPING_RATIO", "WRIST_SEPARATION", "wrist_hold_gains"]
+__all__ = ["WRIST_COLUMNS", "WRIST_DAMPING_RATIO", "WRIST_SEPARATION", "wrist_hold_gains"]

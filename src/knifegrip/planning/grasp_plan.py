@@ -1,0 +1,388 @@
+"""Choosing the pinch (paper II-B, and grasp_findings.md): where, in which hand posture, and why.
+
+The pinch decides both phases. The rule, in order:
+
+1. **Knife orientation in the hand** (a pinch *family*). The palm faces the board, the
+   antipodal line ℓ runs roughly along the fingers and the knife lies across the palm with its
+   point toward the thumb side. By default ("palm", docs/palm_pinch_search.md) ℓ is the finger
+   axis turned 15° toward the little finger and tilted 10° toward the back of the hand, the
+   knife 15° toward the fingertips, and ℓ crosses the handle near the bolster: the pivot then
+   ends with the butt on the palm or its little-finger edge and the handle across fingers 3-5,
+   where phase 2 wraps them and the palm around it. The earlier family ("fingers", ℓ ≈ (0.37,
+   0.06, 0.93), knife ≈ (0.93, 0.04, −0.37), grasp_findings.md) ends with the handle under the
+   proximal phalanges, 21-35 mm from the palm. The thumb takes whichever side of the handle
+   keeps the palm facing down for the resting face.
+2. **Section angle.** Pointed knives rest rolled onto their edge, which lowers the handle's
+   edge side; an antipodal pair across the height would put the lower fingertip into the
+   board. The contacts are the two opposite points of the handle's section (central symmetry
+   keeps n1 = −n2) at the section angle that maximises the smaller fingertip-board clearance.
+   That leaves the low fingertip's contact above the section's widest line: the squeeze leans
+   ℓ off the normals, and its couple and the knife's weight load that fingertip tangentially.
+   Where that pinch has no squeeze window (phase 1 asks for it, `cradle_pinch`), both
+   contacts are moved down the section ("cradle"), each by its own angle, the board clearance
+   relaxed to `CRADLE_BOARD_CLEARANCE`.
+3. **Where ℓ crosses the handle.** Candidates behind the heel are tried in order; the first
+   whose posture converges, clears the knife and board, pivots freely to a stop on the hand
+   at a ψ in `PSI_RANGE`, and lets every finger 3-5 reach the handle there, is taken.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from functools import lru_cache
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from knifegrip.errors import KnifegripError
+from knifegrip.geometry import KnifeSpec, Pinch, handle_end, pinch_at, pinch_pair_at
+from knifegrip.planning.pivot_geometry import PSI_TOLERANCE, PivotGeometry, PivotGeometryChecker
+from knifegrip.planning.placement import NOMINAL_FINGERS, PLACEMENT_JOINTS, Placement, PlacementSolver
+from knifegrip.world.scene import Scene
+from knifegrip.world.shadow_hand import FINGERTIPS
+
+LINE_IN_PALM = np.array([-0.2549, 0.1736, 0.9513])
+"""Thumb-to-index direction of ℓ in the palm frame ("palm" family, docs/palm_pinch_search.md:
+its B20, the one of 40 variants whose phase 1 passed on all seven built-in knives)."""
+POINT_IN_PALM = np.array([0.9659, 0.0, 0.2588])
+"""The knife's axis (butt to point) in the palm frame."""
+BEHIND_HEEL_CANDIDATES = (0.20, 0.15, 0.25, 0.35)
+"""Where ℓ may cross the handle, as fractions of the handle's length behind the heel: near the
+bolster, so that enough handle lies behind the pinch to reach the palm."""
+
+FINGERS_LINE_IN_PALM = np.array([0.37, 0.06, 0.93])
+"""ℓ of the "fingers" family (grasp_findings.md's best kinematic candidate; the default up to
+session 6)."""
+FINGERS_POINT_IN_PALM = np.array([0.93, 0.04, -0.37])
+FINGERS_CANDIDATES = (0.35, 0.30, 0.40, 0.25, 0.45, 0.20, 0.50)
+PSI_RANGE = (np.radians(25.0), np.radians(75.0))
+MIN_KNIFE_CLEARANCE = 0.005
+"""Non-pinching hand links to the knife at the pinch [m] (findings: 1.9 mm touched under torsion)."""
+MIN_BOARD_CLEARANCE = 0.002
+CRADLE_BOARD_CLEARANCE = 0.0005
+"""Hand to board at the pinch [m] for a cradle pinch (`cradle_pinch`): the fallback trades the
+clearance for a squeeze window (chef, μ = 0.5: 0.64 mm at the chosen pair; phase 1 and 2 passed)."""
+MAX_PSI_SPREAD = np.radians(4.5)
+"""Largest pivot angle over which the handle may close the last PSI_TOLERANCE (2 mm) before its
+first touch, i.e. the approach must close at least 0.44 mm per degree: with the knife's pose
+known to ~1.3 mm during the pivot (creep, sway), a slower, grazing approach puts the real touch
+more than the allowed 3° from ψ (cleaver on the ring finger: 0.3 mm/°, touched 6.4° early)."""
+MIN_REACH = 0.003
+"""Each of fingers 3-5 must be able to press this deep into the handle at ψ [m]."""
+BACKOFF = 0.012
+"""Pre-grasp: fingertips this far outside the handle along the contact normals [m]."""
+LIFT = 0.06
+"""Above-grasp: hand this far above the pre-grasp [m]."""
+
+
+PINCH_FAMILIES: dict[str, dict] = {
+    "palm": {},
+    "fingers": {"line_in_palm": FINGERS_LINE_IN_PALM, "point_in_palm": FINGERS_POINT_IN_PALM,
+                "candidates": FINGERS_CANDIDATES},
+}
+"""`plan_grasp` keywords of each named pinch family (module docstring, rule 1); "palm" is the
+planner's default."""
+
+
+class GraspPlanError(KnifegripError):
+    """No pinch passes the checks; the message says which check failed for the best one."""
+
+
+@dataclass(frozen=True)
+class GraspPlan:
+    """The chosen pinch and the postures that reach it."""
+
+    pinch: Pinch
+    """Contacts in the knife frame: p1 the thumb's, p2 the index finger's."""
+    thumb_on_spine: bool
+    behind_heel: float
+    """Where ℓ crosses the handle, behind the heel [m]."""
+    grasp: Placement
+    pregrasp: Placement | None
+    """The approach postures (None from `plan_grasp(approach=False)` until `with_approach`)."""
+    above: Placement | None
+    geometry: PivotGeometry
+    palm_rotation: np.ndarray
+    """Requested palm orientation at the pinch (world)."""
+    family: str = "palm"
+    """The pinch family it was planned in (`PINCH_FAMILIES`), "custom" for explicit keywords."""
+
+    def summary(self) -> dict:
+        out = {
+            "behind_heel_m": self.behind_heel,
+            "section_angle_deg": float(np.degrees(self.pinch.section_angle)),
+            "lean_deg": float(np.degrees(self.pinch.lean)),
+            "thumb_on_spine": self.thumb_on_spine,
+            "position_residual_m": self.grasp.position_error_m.tolist(),
+            "normal_residual_deg": np.degrees(self.grasp.normal_error_rad).tolist(),
+            "palm_orientation_error_deg": float(np.degrees(self.grasp.palm_orientation_error_rad)),
+            "psi_deg": float(np.degrees(self.geometry.psi)),
+            "psi_stop_geom": self.geometry.stop_geom,
+            "clearance_m": self.geometry.start_clearance,
+            "reach_margin_m": self.geometry.reach_margin,
+            "family": self.family,
+        }
+        if self.pinch.edge_angle is not None:  # a cradle pinch (only then: the default report is pinned)
+            out["edge_section_angle_deg"] = float(np.degrees(self.pinch.edge_angle))
+        return out
+
+
+def palm_rotation_for(knife_rot: np.ndarray, line_in_palm: np.ndarray = LINE_IN_PALM,
+                      point_in_palm: np.ndarray = POINT_IN_PALM,
+                      line_in_knife: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
+    """Requested palm orientation for a knife pose, and whether the thumb is on the spine.
+
+    `line_in_palm` (thumb to index) and `point_in_palm` (butt to point) are the pinch family's
+    directions in the palm frame; the line is made perpendicular to the knife's axis. By default
+    ℓ is taken as the knife's ∓y (the section angle ignored); `line_in_knife`, the pinch's own
+    thumb-to-index direction in the knife frame, aligns that instead (the knife's roll in the
+    hand then no longer follows its section angle).
+    """
+    x = np.asarray(point_in_palm, dtype=float) / np.linalg.norm(point_in_palm)
+    line = np.asarray(line_in_palm, dtype=float) - x * (x @ line_in_palm)
+    line /= np.linalg.norm(line)
+    thumb_on_spine = knife_rot[2, 2] >= 0.0  # knife z up: thumb on +y (spine) keeps palm down
+    if line_in_knife is None:
+        y = -line if thumb_on_spine else line  # knife +y in palm coordinates
+        in_palm = np.column_stack([x, y, np.cross(x, y)])  # knife axes in palm coordinates
+    else:
+        lk = np.asarray(line_in_knife, dtype=float) - np.array([1.0, 0.0, 0.0]) * line_in_knife[0]
+        lk /= np.linalg.norm(lk)
+        knife_side = np.column_stack([[1.0, 0.0, 0.0], lk, np.cross([1.0, 0.0, 0.0], lk)])
+        in_palm = np.column_stack([x, line, np.cross(x, line)]) @ knife_side.T
+    return knife_rot @ in_palm.T, thumb_on_spine
+
+
+def level_pinch(spec: KnifeSpec, knife_rot: np.ndarray, knife_origin_height: float, behind_heel: float,
+                thumb_on_spine: bool) -> Pinch:
+    """The pinch at `behind_heel` whose section angle maximises the fingertips' board clearance.
+
+    `knife_origin_height` is the knife origin's height above the board [m]. The returned pinch
+    has p1 = the thumb's contact.
+    """
+    rot = np.ascontiguousarray(knife_rot, dtype=float)
+    angle = _level_section_angle(spec.model_dump_json(), rot.tobytes(), float(knife_origin_height),
+                                 float(behind_heel), bool(thumb_on_spine))
+    return _oriented(pinch_at(spec, behind_heel=behind_heel, section_angle=angle), thumb_on_spine)
+
+
+@lru_cache(maxsize=256)
+def _level_section_angle(spec_json: str, rot_bytes: bytes, knife_origin_height: float, behind_heel: float,
+                         thumb_on_spine: bool) -> float:
+    """`level_pinch`'s section angle, by its arguments' values: the cradle search asks for the same
+    one for each of its lowering pairs (a tenth of a second each)."""
+    spec = KnifeSpec.model_validate_json(spec_json)
+    knife_rot = np.frombuffer(rot_bytes).reshape(3, 3)
+    r_th, r_ff = FINGERTIPS["th"].radius, FINGERTIPS["ff"].radius
+
+    def clearance(t: float) -> float:
+        p = _oriented(pinch_at(spec, behind_heel=behind_heel, section_angle=t), thumb_on_spine)
+        heights = [knife_origin_height + (knife_rot @ q)[2] - r * (knife_rot @ n)[2] - r
+                   for q, n, r in ((p.p1, p.n1, r_th), (p.p2, p.n2, r_ff))]
+        return min(heights)
+
+    best = minimize_scalar(lambda t: -clearance(t), bounds=(-np.radians(45), np.radians(45)), method="bounded",
+                           options={"xatol": 1e-6})
+    return float(best.x)
+
+
+def cradle_pinch(spec: KnifeSpec, knife_rot: np.ndarray, knife_origin_height: float, behind_heel: float,
+                 thumb_on_spine: bool, lower: tuple[float, float]) -> Pinch:
+    """`level_pinch` with its spine-side and edge-side contacts moved `lower` = (d_spine, d_edge)
+    [rad] of section angle down the handle's section (toward the board), each on its own.
+
+    Below the section's widest line a squeezed contact pushes the handle up (it cradles it);
+    above it, the squeeze pushes the handle down through the fingers and its creep tilts the
+    normal further (chef, μ = 0.5: the index crept 2.8 mm up the handle and slid off at ψ = 14°).
+    """
+    level = level_pinch(spec, knife_rot, knife_origin_height, behind_heel, thumb_on_spine)
+    t = level.section_angle
+    down = 1.0 if knife_rot[2, 2] >= 0.0 else -1.0  # knife z up: down the section is -z
+    pair = pinch_pair_at(spec, behind_heel=behind_heel, spine_angle=t - down * lower[0],
+                         edge_angle=t + down * lower[1])
+    return _oriented(pair, thumb_on_spine)
+
+
+def _oriented(p: Pinch, thumb_on_spine: bool) -> Pinch:
+    if thumb_on_spine:
+        return p
+    if p.edge_angle is not None:  # the thumb on the edge side: section_angle names p1's
+        return Pinch(p1=p.p2, p2=p.p1, n1=p.n2, n2=p.n1, section_angle=p.edge_angle, edge_angle=p.section_angle)
+    return Pinch(p1=p.p2, p2=p.p1, n1=p.n2, n2=p.n1, section_angle=p.section_angle)
+
+
+def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_qpos: np.ndarray,
+               arm_start: np.ndarray, *, behind_heel_fraction: float | None = None,
+               line_in_palm: np.ndarray = LINE_IN_PALM, point_in_palm: np.ndarray = POINT_IN_PALM,
+               posture: np.ndarray = NOMINAL_FINGERS, candidates: tuple[float, ...] = BEHIND_HEEL_CANDIDATES,
+               max_palm_gap: float | None = None, align_line: bool = False,
+               cradle: tuple[float, float] | None = None, approach: bool = True) -> GraspPlan:
+    """Search the pinch for a knife lying at (knife_pos, knife_rot); see the module docstring.
+
+    The keywords choose the pinch family (defaults: the current one): ℓ's and the knife's
+    directions in the palm frame (`palm_rotation_for`), the nominal wrist/thumb/index posture,
+    the ℓ positions tried (fractions of the handle behind the heel) and, if given, the largest
+    handle-palm gap at ψ [m] a candidate may leave (`PivotGeometry.palm_gap`; None: not checked).
+    `align_line` requests the palm orientation from each candidate's own ℓ (`palm_rotation_for`'s
+    `line_in_knife`) rather than from the knife's y axis. `cradle` = (d_spine, d_edge) [rad] plans
+    `cradle_pinch`es instead of `level_pinch`es, the board clearance relaxed to
+    `CRADLE_BOARD_CLEARANCE`. `approach=False` leaves the pre-grasp and above-grasp postures
+    out (two of a plan's three posture solves; `with_approach` adds them): a candidate is then
+    taken without knowing whether its approach converges.
+
+    Raises:
+        GraspPlanError: no candidate passes, with the best candidate's failure.
+    """
+    spec = scene.config.knife
+    solver = PlacementSolver(scene.model, home_qpos)
+    checker = PivotGeometryChecker(scene.model)
+    palm_rot, on_spine = palm_rotation_for(knife_rot, line_in_palm, point_in_palm)
+    height = float(knife_pos[2] - scene.config.board.top_z)
+    fractions = tuple(candidates) if behind_heel_fraction is None else (behind_heel_fraction,)
+    failures: list[str] = []
+    for fraction in fractions:
+        behind = fraction * spec.handle.length
+        if cradle is None:
+            pinch = level_pinch(spec, knife_rot, height, behind, on_spine)
+        else:
+            pinch = cradle_pinch(spec, knife_rot, height, behind, on_spine, cradle)
+        if align_line:
+            palm_rot, _ = palm_rotation_for(knife_rot, line_in_palm, point_in_palm, pinch.p2 - pinch.p1)
+        targets = _world_targets(pinch, knife_pos, knife_rot)
+        grasp = solver.solve(targets, palm_rot, arm_start, posture=posture)
+        where = f"ℓ {1000 * behind:.0f} mm behind the heel"
+        if not grasp.converged:
+            failures.append(f"{where}: the posture does not reach the contacts "
+                            f"({1000 * grasp.position_error_m.max():.2f} mm, {np.degrees(grasp.normal_error_rad.max()):.2f}°)")
+            continue
+        qpos = placement_qpos(scene, home_qpos, grasp)
+        geometry = checker.check(qpos, knife_pos, knife_rot, targets[0][0], targets[1][0], handle_end(spec))
+        problem = _problem(geometry, max_palm_gap,
+                           MIN_BOARD_CLEARANCE if cradle is None else CRADLE_BOARD_CLEARANCE)
+        if problem:
+            failures.append(f"{where}: {problem}")
+            continue
+        plan = GraspPlan(pinch=pinch, thumb_on_spine=on_spine, behind_heel=behind, grasp=grasp,
+                         pregrasp=None, above=None, geometry=geometry, palm_rotation=palm_rot)
+        if not approach:
+            return plan
+        postures = _approach(solver, targets, palm_rot, grasp)
+        if postures is None:
+            failures.append(f"{where}: the approach postures do not converge")
+            continue
+        return replace(plan, pregrasp=postures[0], above=postures[1])
+    raise GraspPlanError("no pinch passes the kinematic checks: " + "; ".join(failures) + ".")
+
+
+def with_approach(scene: Scene, plan: GraspPlan, knife_pos: np.ndarray, knife_rot: np.ndarray,
+                  home_qpos: np.ndarray) -> GraspPlan:
+    """`plan` (from `plan_grasp(approach=False)` for the knife at (knife_pos, knife_rot)) with its
+    pre-grasp and above-grasp postures, the ones `plan_grasp` would have solved.
+
+    Raises:
+        GraspPlanError: they do not converge.
+    """
+    targets = _world_targets(plan.pinch, knife_pos, knife_rot)
+    postures = _approach(PlacementSolver(scene.model, home_qpos), targets, plan.palm_rotation, plan.grasp)
+    if postures is None:
+        raise GraspPlanError(f"ℓ {1000 * plan.behind_heel:.0f} mm behind the heel: the approach postures do not converge")
+    return replace(plan, pregrasp=postures[0], above=postures[1])
+
+
+def _world_targets(pinch: Pinch, knife_pos: np.ndarray, knife_rot: np.ndarray) -> tuple:
+    """((p1, n1), (p2, n2)) of `pinch` in the world, for the knife at (knife_pos, knife_rot)."""
+    return tuple((knife_pos + knife_rot @ p, knife_rot @ n) for p, n in ((pinch.p1, pinch.n1), (pinch.p2, pinch.n2)))
+
+
+def _approach(solver: PlacementSolver, targets, palm_rot: np.ndarray, grasp: Placement) -> tuple[Placement, Placement] | None:
+    """The pre-grasp (fingertips `BACKOFF` out along the normals) and above-grasp (`LIFT` higher)
+    postures from the pinch posture `grasp`; None if either does not converge."""
+    pregrasp = _solve_offset(solver, targets, lambda p, n, s: p - s * BACKOFF * n, palm_rot, grasp)
+    back = tuple((p - BACKOFF * n, n) for p, n in targets)
+    above = _solve_offset(solver, back, lambda p, n, s: p + np.array([0.0, 0.0, s * LIFT]), palm_rot, pregrasp)
+    return (pregrasp, above) if pregrasp.converged and above.converged else None
+
+
+def plan_grasp_in_families(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_qpos: np.ndarray,
+                           arm_start: np.ndarray, families: tuple[str, ...] = ("palm", "fingers"), *,
+                           behind_heel_fraction: float | None = None, options: dict | None = None,
+                           cradle: tuple[float, float] | None = None, approach: bool = True) -> GraspPlan:
+    """`plan_grasp` in each family of `families` in turn (`PINCH_FAMILIES`); the first that
+    plans is taken. "palm" first: its pivot ends where phase 2 wraps a power grasp; "fingers"
+    fits handles that "palm" cannot (random knives: 11 of 24 had no "palm" pinch). Explicit
+    `plan_grasp` keywords (`options`) are one family of their own, "custom", tried alone.
+    `cradle` and `approach` are passed to every family's `plan_grasp`.
+
+    Raises:
+        GraspPlanError: no family plans, with each family's failures.
+    """
+    tries = {"custom": options} if options is not None else {name: PINCH_FAMILIES[name] for name in families}
+    extra = {"approach": approach} | ({} if cradle is None else {"cradle": cradle})
+    failures = []
+    for name, keywords in tries.items():
+        try:
+            plan = plan_grasp(scene, knife_pos, knife_rot, home_qpos, arm_start,
+                              behind_heel_fraction=behind_heel_fraction, **{**keywords, **extra})
+        except GraspPlanError as exc:
+            failures.append(f"{name} family: {str(exc).removeprefix('no pinch passes the kinematic checks: ').rstrip('.')}")
+            continue
+        return replace(plan, family=name)
+    raise GraspPlanError("no pinch passes the kinematic checks: " + "; ".join(failures) + ".")
+
+
+def _solve_offset(solver: PlacementSolver, targets, moved, palm_rot: np.ndarray, start: Placement,
+                  steps: int = 4) -> Placement:
+    """The posture for the contacts `targets` moved by `moved(p, n, 1)`, started from `start`.
+
+    Solved in one jump first; if that does not converge, by continuation in `steps` equal steps
+    (each started from the last): from the pinch posture a 12 mm back-off can land the trust
+    region on a joint bound, and whether it does changed with micrometre differences in where
+    the knife settled (nakiri, yaw 20°: two of three ℓ candidates refused for it).
+    """
+    def solve(s: float, x0: Placement) -> Placement:
+        moved_targets = tuple((moved(p, n, s), n) for p, n in targets)
+        return solver.solve(moved_targets, palm_rot, np.r_[x0.q, x0.cap_angles.reshape(-1)])
+
+    result = solve(1.0, start)
+    if result.converged:
+        return result
+    x = start
+    for k in range(1, steps + 1):
+        x = solve(k / steps, x)
+        if not x.converged:
+            return result
+    return x
+
+
+def _problem(g: PivotGeometry, max_palm_gap: float | None = None, min_board: float = MIN_BOARD_CLEARANCE) -> str:
+    if g.start_clearance["hand-knife"] < MIN_KNIFE_CLEARANCE:
+        return f"a hand link comes within {1000 * g.start_clearance['hand-knife']:.1f} mm of the knife"
+    if g.start_clearance["hand-board"] < min_board:
+        return f"the hand comes within {1000 * g.start_clearance['hand-board']:.1f} mm of the board"
+    if not np.isfinite(g.psi):
+        return "the handle never meets the hand while pivoting"
+    if not PSI_RANGE[0] <= g.psi <= PSI_RANGE[1]:
+        return f"the pivot stops at ψ = {np.degrees(g.psi):.1f}° on {g.stop_geom}, outside 25-75°"
+    if g.psi - g.psi_near > MAX_PSI_SPREAD:
+        return (f"the handle grazes {g.stop_geom} (within {1000 * PSI_TOLERANCE:.0f} mm from "
+                f"{np.degrees(g.psi_near):.1f}° to {np.degrees(g.psi):.1f}°): where it meets the hand is ill-defined")
+    short = {f: m for f, m in g.reach_margin.items() if m < MIN_REACH}
+    if short:
+        return "fingers " + ", ".join(f"{f} ({1000 * m:.1f} mm)" for f, m in short.items()) + " cannot reach the handle at ψ"
+    if max_palm_gap is not None and not g.palm_gap <= max_palm_gap:
+        return f"the handle ends {1000 * g.palm_gap:.1f} mm from the palm at ψ (at most {1000 * max_palm_gap:.1f} mm)"
+    return ""
+
+
+def placement_qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) -> np.ndarray:
+    """The scene's qpos `home_qpos` with the robot in the posture `placement` (J1 = J2 coupled)."""
+    model = scene.model
+    qpos = home_qpos.copy()
+    for name, value in zip(PLACEMENT_JOINTS, placement.q):
+        qpos[model.jnt_qposadr[model.joint(name).id]] = value
+    qpos[model.jnt_qposadr[model.joint("rh_FFJ1").id]] = placement.q[15]
+    return qpos
+
+
+__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "plan_grasp", "plan_grasp_in_families", "palm_rotation_for",
+           "level_pinch", "cradle_pinch", "placement_qpos", "with_approach"]

@@ -1,0 +1,193 @@
+"""Kinematic checks of a pinch before anything moves: ψ, clearance and the reach of fingers 3-5.
+
+During K1 → K2 the hand translates without turning while the knife turns about the
+antipodal line ℓ; relative to the hand, the knife turns about ℓ by the pivot angle. So the
+pivot's end ψ (paper II-A) is found in the hand's frame: turn the knife about ℓ, from the
+pinch pose, in the sense that lifts its butt, until its handle first touches a hand link
+other than the two pinching fingertips (the palm or a knuckle: "the handle's end meets the
+palm"). At that pose the fingers 3-5 must be able to reach the handle, or phase 2 cannot
+wrap them around it (grasp_findings.md).
+
+Everything runs on a private `MjData` of a contact-free model copy with `mj_geomDistance`.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from knifegrip.world.shadow_hand import FINGER_JOINTS
+
+PIVOT_STEP = np.radians(0.25)
+"""Resolution of the ψ sweep [rad]."""
+PSI_MAX = np.radians(80.0)
+"""Largest pivot angle searched [rad]."""
+_DISTANCE_CUTOFF = 0.2  # [m]; larger distances are reported as the cutoff
+
+PINCHING_GEOMS = ("rh_C_thdistal", "rh_C_ffdistal")
+PALM_GEOMS = ("rh_C_palm0", "rh_C_palm1")
+"""The palm's collision boxes (the power grasp's palm contact)."""
+"""The fingertips that hold the handle; their contact is the pinch, not an obstruction."""
+
+WRAP_FINGERS = ("mf", "rf", "lf")
+
+PSI_TOLERANCE = 0.002
+"""Clearance at which the handle counts as meeting the hand for the expected ψ [m]: the knife's
+pose relative to the hand is known to 1-2 mm during the pivot (creep, sway), and a handle that
+grazes a link (cleaver on the ring finger: 2.2 mm at 46°, 1.0 mm at 50°, touching at 52°) meets
+it anywhere in that band."""
+
+
+@dataclass(frozen=True)
+class PivotGeometry:
+    """What the hand's geometry says about a pinch."""
+
+    psi: float
+    """Pivot angle at which the handle first meets the hand [rad] (NaN: not within PSI_MAX)."""
+    psi_near: float
+    """First pivot angle at which the handle is within `PSI_TOLERANCE` of a link [rad] (≤ psi)."""
+    stop_geom: str
+    """The hand geom it meets ('' if none)."""
+    rotation_axis: np.ndarray
+    """Unit axis (world) about which the knife turns relative to the hand, through p1."""
+    start_clearance: dict[str, float]
+    """Smallest distance at the pinch pose [m]: 'hand-knife' (non-pinching links), 'hand-board'."""
+    reach_margin: dict[str, float]
+    """Per finger 3-5: how deep [m] its links could press into the handle at ψ (> 0: reaches)."""
+    palm_gap: float = np.nan
+    """Distance [m] between the handle and the palm's collision boxes (rh_C_palm0/1) at ψ (NaN: no ψ)."""
+    handle_palm_tilt: float = np.nan
+    """Angle [rad] between the handle's axis and the palm plane at ψ (0: parallel to the palm)."""
+    handle_in_palm: np.ndarray | None = None
+    """Heel and butt on the handle's axis in the palm frame at ψ (2, 3) [m] (x thumb side, −y palm
+    normal, z along the fingers)."""
+
+    @property
+    def fingers_reach(self) -> bool:
+        return all(v > 0.0 for v in self.reach_margin.values())
+
+
+class PivotGeometryChecker:
+    """Distance queries between the knife and the hand on a private copy of the model."""
+
+    def __init__(self, model: mujoco.MjModel, knife_body: str = "knife", board_geom: str = "board") -> None:
+        self.model = copy.copy(model)
+        self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        body = m.body(knife_body)
+        self._knife_qadr = int(m.jnt_qposadr[int(body.jntadr[0])])
+        self._knife_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body.id]
+        self._handle = m.geom(f"{knife_body}_handle").id
+        self._board = m.geom(board_geom).id
+        hand = [g for g in range(m.ngeom) if m.geom(g).name.startswith("rh_C_")]
+        pinching = {m.geom(n).id for n in PINCHING_GEOMS}
+        self._obstacles = [g for g in hand if g not in pinching]
+        self._hand = hand
+        self._palm_geoms = [m.geom(n).id for n in PALM_GEOMS]
+        self._palm_body = m.body("rh_palm").id
+        self._fromto = np.zeros(6)
+        self._rot: np.ndarray | None = None
+        self._quat = np.zeros(4)
+
+    def _distance(self, g1: int, g2: int) -> float:
+        return float(mujoco.mj_geomDistance(self.model, self.data, g1, g2, _DISTANCE_CUTOFF, self._fromto))
+
+    def _set(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray) -> None:
+        self.data.qpos[:] = qpos
+        self.data.qpos[self._knife_qadr : self._knife_qadr + 3] = knife_pos
+        if self._rot is None or not np.array_equal(self._rot, knife_rot):  # the reach sweeps keep one pose
+            self._rot, self._quat = np.array(knife_rot), Rotation.from_matrix(knife_rot).as_quat(scalar_first=True)
+        self.data.qpos[self._knife_qadr + 3 : self._knife_qadr + 7] = self._quat
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def check(
+        self,
+        qpos: np.ndarray,
+        knife_pos: np.ndarray,
+        knife_rot: np.ndarray,
+        p1: np.ndarray,
+        p2: np.ndarray,
+        butt: np.ndarray,
+    ) -> PivotGeometry:
+        """Sweep the pivot from the pinch posture `qpos` (robot joints set, knife at its pose).
+
+        Args:
+            qpos: full qpos with the robot in the pinch posture.
+            knife_pos, knife_rot: knife pose at the pinch (world).
+            p1, p2: world contact points (ℓ through them).
+            butt: the handle's end in the knife frame (to pick the sense that lifts it).
+        """
+        self._set(qpos, knife_pos, knife_rot)
+        clearance = {
+            "hand-knife": min(self._distance(g, k) for g in self._obstacles for k in self._knife_geoms),
+            "hand-board": min(self._distance(g, self._board) for g in self._hand),
+        }
+        axis = (p2 - p1) / np.linalg.norm(p2 - p1)
+        butt_w = knife_pos + knife_rot @ butt
+        if np.cross(axis, butt_w - p1)[2] < 0:  # turn so that the butt rises
+            axis = -axis
+        psi, psi_near, stop = np.nan, np.nan, ""
+        for angle in np.arange(PIVOT_STEP, PSI_MAX + 1e-12, PIVOT_STEP):
+            pos, rot = _turned(knife_pos, knife_rot, p1, axis, angle)
+            self._set(qpos, pos, rot)
+            gaps = [(self._distance(g, self._handle), g) for g in self._obstacles]
+            nearest, geom = min(gaps)
+            if np.isnan(psi_near) and nearest <= PSI_TOLERANCE:
+                psi_near = float(angle)
+            if nearest <= 0.0:
+                psi, stop = float(angle), self.model.geom(geom).name
+                break
+        reach = {}
+        gap, tilt, in_palm = np.nan, np.nan, None
+        if np.isfinite(psi):
+            pos, rot = _turned(knife_pos, knife_rot, p1, axis, psi)
+            gap, tilt, in_palm = self.palm_measures(qpos, pos, rot, butt)
+            reach = {f: self._reach(qpos, pos, rot, f) for f in WRAP_FINGERS}
+        return PivotGeometry(psi=psi, psi_near=psi_near, stop_geom=stop, rotation_axis=axis, start_clearance=clearance,
+                             reach_margin=reach, palm_gap=gap, handle_palm_tilt=tilt, handle_in_palm=in_palm)
+
+    def palm_measures(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray,
+                      butt: np.ndarray) -> tuple[float, float, np.ndarray]:
+        """Handle-palm gap [m], the handle's tilt out of the palm plane [rad], and heel and butt
+        in the palm frame (2, 3) [m], for the knife at (knife_pos, knife_rot) and the hand at `qpos`."""
+        self._set(qpos, knife_pos, knife_rot)
+        gap = min(self._distance(self._handle, g) for g in self._palm_geoms)
+        palm_rot = self.data.xmat[self._palm_body].reshape(3, 3)
+        palm_pos = self.data.xpos[self._palm_body]
+        axis = knife_rot[:, 0]
+        tilt = float(np.arcsin(min(1.0, abs(axis @ palm_rot[:, 1]))))
+        ends = np.array([knife_pos, knife_pos + knife_rot @ butt])
+        return gap, tilt, (ends - palm_pos) @ palm_rot
+
+    def _reach(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray, finger: str) -> float:
+        """Deepest penetration into the handle over a grid of the finger's flexion [m]."""
+        m = self.model
+        joints = [m.joint(n) for n in FINGER_JOINTS[finger]]
+        geoms = [g for g in self._hand if m.geom(g).name.split("_C_")[1].startswith(finger)]
+        adr = {j.name: int(j.qposadr[0]) for j in joints}
+        q = qpos.copy()
+        best = -np.inf
+        prefix = f"rh_{finger.upper()}"
+        abduction = m.joint(f"{prefix}J4").range
+        for j4 in np.linspace(abduction[0], abduction[1], 5):
+            for j3 in np.linspace(0.0, m.joint(f"{prefix}J3").range[1], 13):
+                for j2 in np.linspace(0.0, m.joint(f"{prefix}J2").range[1], 13):
+                    q[adr[f"{prefix}J4"]], q[adr[f"{prefix}J3"]] = j4, j3
+                    q[adr[f"{prefix}J2"]] = q[adr[f"{prefix}J1"]] = j2
+                    self._set(q, knife_pos, knife_rot)
+                    depth = -min(self._distance(g, self._handle) for g in geoms)
+                    best = max(best, depth)
+        return float(best)
+
+
+def _turned(pos: np.ndarray, rot: np.ndarray, point: np.ndarray, axis: np.ndarray, angle: float) -> tuple[np.ndarray, np.ndarray]:
+    turn = Rotation.from_rotvec(axis * angle).as_matrix()
+    return point + turn @ (pos - point), turn @ rot
+
+
+__all__ = ["PivotGeometry", "PivotGeometryChecker", "PINCHING_GEOMS", "PALM_GEOMS", "PIVOT_STEP", "PSI_MAX", "PSI_TOLERANCE"]
