@@ -143,10 +143,12 @@ def test_a_trial_whose_simulation_diverges_is_not_survived_and_leaves_the_held_s
     assert not survives(ep, snap, "+x_N", 0.0, DisturbanceSettings())["unstable"]
 
 
-def test_bisection_brackets_each_direction_within_its_resolution(monkeypatch):
+@pytest.mark.parametrize("workers", [1, 3])
+def test_each_search_answers_the_verdict_and_stops_where_it_is_decided(monkeypatch, workers):
     from knifegrip.phases import disturbance
 
     true_limit = {d: 0.3 + 0.7 * k for k, d in enumerate(disturbance.DIRECTIONS)}
+    targets = {d: 1.0 + 0.25 * (k % 5) for k, d in enumerate(disturbance.DIRECTIONS)}
     calls = []
 
     def fake(ep, snap, direction, magnitude, settings):
@@ -159,16 +161,20 @@ def test_bisection_brackets_each_direction_within_its_resolution(monkeypatch):
         def snapshot(self):
             return None
 
-    s = disturbance.DisturbanceSettings(max_force=5.0, max_torque=2.0, steps=6)
-    out = disturbance.disturbance_limits(Ep(), s)
+    s = disturbance.DisturbanceSettings(max_force=5.0, max_torque=2.0)
+    out = disturbance.disturbance_limits(Ep(), targets, s, workers=workers)
     for d, value in out["disturbance_limits"].items():
-        top = s.max_force if d.endswith("_N") else s.max_torque
+        top, target, failed = (s.max_force if d.endswith("_N") else s.max_torque), targets[d], out["disturbance_failed_at"][d]
+        assert (value >= target) == (true_limit[d] >= target)  # the verdict is the true one
         if true_limit[d] >= top:
-            assert value == top and d in out["disturbance_capped"]
-        else:
-            step = top / 2**s.steps
-            assert value <= true_limit[d] < value + step + 1e-12 and d not in out["disturbance_capped"]
-    assert out["disturbance_unstable_trials"] == [[d, m] for d, m in calls if m > 1.9]
+            assert value == top and failed is None and d in out["disturbance_capped"]
+            continue
+        assert value <= true_limit[d] < failed and d not in out["disturbance_capped"]
+        assert failed - value <= s.resolution * target or value >= s.decisive * target
+    if workers == 1:  # the trials ran here: every one counted, the diverged ones listed
+        assert out["disturbance_trials"] == len(calls) < 12 * 9
+        assert out["disturbance_unstable_trials"] == [[d, m] for d, m in calls if m > 1.9]
+    assert out == disturbance.disturbance_limits(Ep(), targets, s, workers=1) | {"disturbance_workers": out["disturbance_workers"]}
 
 
 def test_restoring_a_snapshot_replays_the_uninterrupted_episode_bit_for_bit(chef_phase2):

@@ -100,6 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--view", action="store_true",
                    help="play the episode live in the MuJoCo viewer (needs a display; never stored in the scenario)")
     p.add_argument("--speed", type=float, default=None, help="--view's playback speed, times real time (default 1)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="processes the disturbance test runs its directions in (default: every core this "
+                        "process may use); the result does not depend on it")
 
     p = sub.add_parser("plot", help="regenerate the plots and report.html of a run from its timeseries.npz")
     p.add_argument("dir", metavar="DIR", help="a directory written by `knifegrip run`")

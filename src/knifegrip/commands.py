@@ -101,10 +101,11 @@ def run(args: argparse.Namespace) -> int:
         return 0
     out = Path(args.out)
     view_speed = _view_speed(args)
+    workers = _workers(args)
     if args.quiet or args.json:
-        report = run_scenario(scenario, out, view_speed=view_speed)
+        report = run_scenario(scenario, out, view_speed=view_speed, workers=workers)
     else:
-        report = _run_with_progress(scenario, out, view_speed)
+        report = _run_with_progress(scenario, out, view_speed, workers)
     if args.json:
         print(json.dumps(report, indent=2))
     elif not args.quiet:
@@ -129,7 +130,22 @@ def _view_speed(args: argparse.Namespace) -> float | None:
     return 1.0 if args.speed is None else args.speed
 
 
-def _run_with_progress(scenario: Scenario, out: Path, view_speed: float | None) -> dict:
+def _workers(args: argparse.Namespace) -> int:
+    """--workers, or every core this process may use.
+
+    Raises:
+        InputError: a count below 1.
+    """
+    from knifegrip.fork_map import available_cores  # noqa: PLC0415
+
+    if args.workers is None:
+        return available_cores()
+    if args.workers < 1:
+        raise InputError(f"--workers must be at least 1, got {args.workers}.")
+    return args.workers
+
+
+def _run_with_progress(scenario: Scenario, out: Path, view_speed: float | None, workers: int) -> dict:
     """The episode with its live line on stderr, drawn only when stderr is a terminal (as rich
     sees it: TTY_COMPATIBLE=1 or FORCE_COLOR force it): a log file or CI output gets no
     carriage-return redraws, and stdout stays the summary's (or the JSON's) alone."""
@@ -140,9 +156,9 @@ def _run_with_progress(scenario: Scenario, out: Path, view_speed: float | None) 
 
     console = Console(stderr=True)
     if not console.is_terminal:
-        return run_scenario(scenario, out, view_speed=view_speed)
+        return run_scenario(scenario, out, view_speed=view_speed, workers=workers)
     with LiveProgress(console) as live:
-        return run_scenario(scenario, out, observer=live, view_speed=view_speed)
+        return run_scenario(scenario, out, observer=live, view_speed=view_speed, workers=workers)
 
 
 RUN_FLAGS = {"knife": "knife", "mu": "mu", "mu_board": "mu_board", "eta": "eta", "seed": "seed",

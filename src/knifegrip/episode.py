@@ -52,7 +52,7 @@ def versions() -> dict:
 
 
 def run_scenario(scenario: Scenario, out: Path | None = None, *, observer: TickObserver | None = None,
-                 view_speed: float | None = None) -> dict:
+                 view_speed: float | None = None, workers: int = 1) -> dict:
     """Run the episode of `scenario` and return its report (see the module docstring).
 
     Args:
@@ -62,6 +62,9 @@ def run_scenario(scenario: Scenario, out: Path | None = None, *, observer: TickO
         view_speed: play the episode live in MuJoCo's viewer at this multiple of real time and
             wait for its window to be closed before returning; None (default): no viewer. Not a
             scenario field, so a rerun from a report never opens a window.
+        workers: processes the disturbance test forks to run its directions in parallel
+            (`knifegrip.fork_map.available_cores()` for all this process may use); its
+            result does not depend on it, so it is not a scenario field either.
 
     Never raises for a failed grasp: ``report["success"]`` is False and ``"reason"`` says why.
 
@@ -77,7 +80,7 @@ def run_scenario(scenario: Scenario, out: Path | None = None, *, observer: TickO
         if scenario.phases == "settle":
             report, log, meta = _settle_report(built, params, outputs.observer), None, None
         else:
-            report, log, meta = _pivot_report(built, scenario, params, fan_out(observer, outputs.observer))
+            report, log, meta = _pivot_report(built, scenario, params, fan_out(observer, outputs.observer), workers)
         report["scenario"] = scenario.model_dump(mode="json")
         report["versions"] = versions()
         report["outputs"] = ["report.json", "scenario.toml", "scene.xml"]
@@ -120,7 +123,7 @@ def _last_failed(records) -> str:
 
 
 def _pivot_report(built: Scene, scenario: Scenario, params: dict,
-                  observer: TickObserver | None) -> tuple[dict, EpisodeLog, dict]:
+                  observer: TickObserver | None, workers: int = 1) -> tuple[dict, EpisodeLog, dict]:
     from knifegrip.report.pivot_report import judge, pivot_metrics  # noqa: PLC0415
     from knifegrip.phases.pivot_run import run_pivot  # noqa: PLC0415
 
@@ -153,16 +156,18 @@ def _pivot_report(built: Scene, scenario: Scenario, params: dict,
         if success and not grasp.success:
             success, reason = False, f"phase 2: {grasp.reason}"
             failure_phase = _last_failed(grasp.phases)
+        weight = mass_properties(knife).mass * float(np.linalg.norm(built.model.opt.gravity))
+        grasp_limits = scenario.limits.to_grasp_limits()
         if grasp.success and scenario.disturbance and scenario.phases == "all":
-            from knifegrip.phases.disturbance import disturbance_limits  # noqa: PLC0415
+            from knifegrip.phases.disturbance import disturbance_limits, targets_for  # noqa: PLC0415
 
             start = time.perf_counter()
-            phase2.update(disturbance_limits(grasp.episode))
+            targets = targets_for(*grasp_limits.disturbance_targets(weight))
+            phase2.update(disturbance_limits(grasp.episode, targets, workers=workers))
             search_s = time.perf_counter() - start
         if success and grasp.success:
-            # issue 4's criteria on the grasp the phases formed (report/grasp_report.py)
-            weight = mass_properties(knife).mass * float(np.linalg.norm(built.model.opt.gravity))
-            ok, why, at = judge_grasp(phase2, weight, scenario.limits.to_grasp_limits())
+            # the power grasp's criteria on the grasp the phases formed (report/grasp_report.py)
+            ok, why, at = judge_grasp(phase2, weight, grasp_limits)
             if not ok:
                 success, reason, failure_phase = False, f"phase 2: {why}", at
                 phase2["success"], phase2["reason"] = False, why

@@ -1,12 +1,15 @@
-"""Disturbance test after the hold (issue 4, step 8): the largest pulse the grasp survives.
+"""Disturbance test after the hold: the largest pulse the grasp survives, in 12 directions.
 
 Pulses of `pulse` s in `xfrc_applied` at the knife's centre of mass (the one documented
 exception to the honest-physics rule): forces along ±x, ±y, ±z of the world and torques about
 the knife's own body axes (taken each tick). After the pulse the controllers keep holding for
 `recover` s; the knife survives when it is back within `tol_m` / `tol_deg` of its pre-pulse
-pose relative to the palm and still touches the hand. Per direction the magnitude is found by
-bisection on [0, max], every trial from a fresh restore of the held state (simulation by
-mj_getState/mj_setState with mjSTATE_INTEGRATION, and the controllers). Trials are not logged.
+pose relative to the palm and still touches the hand. Per direction the search (`search`) tries
+the upper end, then the direction's target (the judge's question: the knife's weight, or the
+weight times 0.05 m), then bisects only as far as the verdict needs; every trial starts from a
+fresh restore of the held state (simulation by mj_getState/mj_setState with mjSTATE_INTEGRATION,
+and the controllers), so the directions run in parallel in forked copies of the episode. Trials
+are not logged.
 
 A trial whose simulation diverges (MuJoCo warns of a bad acceleration and resets its data: a
 1 N m pulse about the handle spins the 50 g paring knife at ~10⁵ rad/s²) is not survived, and
@@ -15,10 +18,12 @@ is reported in ``disturbance_unstable_trials``: its outcome is MuJoCo's reset, n
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
+from knifegrip.fork_map import fork_map
 from knifegrip.phases.grasp_episode import GraspEpisode
 from knifegrip.world.scene import warning_count
 
@@ -28,7 +33,7 @@ DIRECTIONS = ("+x_N", "-x_N", "+y_N", "-y_N", "+z_N", "-z_N",
 
 @dataclass(frozen=True)
 class DisturbanceSettings:
-    """The pulses of the test and how the knife is judged after them."""
+    """The pulses of the test, how the knife is judged after them, and how far each search goes."""
 
     pulse: float = 0.5
     """[s]"""
@@ -40,8 +45,12 @@ class DisturbanceSettings:
     """Upper end of the force search [N]."""
     max_torque: float = 1.0
     """Upper end of the torque search [N m]."""
-    steps: int = 8
-    """Bisection steps (resolution max / 2**steps)."""
+    resolution: float = 0.1
+    """Width, relative to the direction's target, at which a search stops: the verdict compares
+    the limit with the target, so a tenth of it is resolved [-]."""
+    decisive: float = 2.0
+    """A search also stops once a magnitude this many times the target is survived: far above its
+    target a limit needs no more digits (it is reported as the largest survived) [-]."""
 
 
 def _wrench(direction: str, magnitude: float, knife_rot: np.ndarray) -> np.ndarray:
@@ -83,40 +92,79 @@ def survives(ep: GraspEpisode, snap: tuple, direction: str, magnitude: float, se
     return {"ok": ok, "moved_m": moved, "turned_deg": turned, "unstable": unstable}
 
 
-def disturbance_limits(ep: GraspEpisode, settings: DisturbanceSettings = DisturbanceSettings()) -> dict:
-    """Per direction the largest magnitude survived (bisection), with the search's resolution.
-    A direction whose upper end is survived reports that end (a lower bound); the trials whose
-    simulation diverged are listed (direction, magnitude)."""
-    s = settings
-    snap = ep.snapshot()
-    limits: dict[str, float] = {}
-    capped: list[str] = []
-    unstable: list[list] = []
+@dataclass(frozen=True)
+class Search:
+    """One direction's search: the largest magnitude survived and the bracket it was found in."""
 
-    def trial(d: str, magnitude: float) -> bool:
-        out = survives(ep, snap, d, magnitude, s)
-        if out["unstable"]:
-            unstable.append([d, magnitude])
-        return out["ok"]
+    limit: float
+    """The largest magnitude survived (0 if none was) [N or N m]."""
+    failed_at: float | None
+    """The least magnitude not survived (None: the upper end was survived, `limit` is a lower bound)."""
+    trials: int
+    unstable: tuple[float, ...]
+    """Magnitudes whose trial diverged (not survived)."""
 
-    for d in DIRECTIONS:
-        hi = s.max_force if d.endswith("_N") else s.max_torque
-        if trial(d, hi):
-            limits[d] = hi
-            capped.append(d)
-            continue
-        lo = 0.0
-        for _ in range(s.steps):
+
+def search(trial: Callable[[float], dict], target: float, top: float, settings: DisturbanceSettings) -> Search:
+    """The limit of one direction: the upper end `top` first, then the `target` itself (the
+    verdict's question, answered by a trial), then bisection until the bracket is
+    `settings.resolution` of the target wide or its lower end `settings.decisive` times the
+    target. `trial(magnitude)` returns `survives`'s dict."""
+    results: dict[float, dict] = {}
+
+    def ok(magnitude: float) -> bool:
+        results[magnitude] = trial(magnitude)
+        return results[magnitude]["ok"]
+
+    lo, hi = 0.0, top
+    if ok(top):
+        lo, hi = top, None
+    elif 0.0 < target < top:
+        if ok(target):
+            lo = target
+        else:
+            hi = target
+    if hi is not None:
+        scale = target if target > 0.0 else top
+        while hi - lo > settings.resolution * scale and not (target > 0.0 and lo >= settings.decisive * target):
             mid = 0.5 * (lo + hi)
-            if trial(d, mid):
+            if ok(mid):
                 lo = mid
             else:
                 hi = mid
-        limits[d] = lo
-    return {"disturbance_limits": limits, "disturbance_capped": capped, "disturbance_unstable_trials": unstable,
-            "disturbance_resolution": {"N": s.max_force / 2**s.steps, "Nm": s.max_torque / 2**s.steps},
+    unstable = tuple(m for m, r in results.items() if r["unstable"])
+    return Search(limit=lo, failed_at=hi, trials=len(results), unstable=unstable)
+
+
+def disturbance_limits(ep: GraspEpisode, targets: Mapping[str, float],
+                       settings: DisturbanceSettings = DisturbanceSettings(), *, workers: int = 1) -> dict:
+    """Per direction the largest magnitude survived (`search` against `targets`, keyed by
+    `DIRECTIONS`), the directions run in `workers` forked copies of the held episode
+    (`knifegrip.fork_map`; every trial starts from the same restored state, so the result is the
+    serial one on any number of workers)."""
+    s = settings
+    snap = ep.snapshot()
+
+    def one(direction: str) -> Search:
+        top = s.max_force if direction.endswith("_N") else s.max_torque
+        return search(lambda m: survives(ep, snap, direction, m, s), float(targets[direction]), top, s)
+
+    found = dict(zip(DIRECTIONS, fork_map(one, DIRECTIONS, workers)))
+    return {"disturbance_limits": {d: r.limit for d, r in found.items()},
+            "disturbance_capped": [d for d, r in found.items() if r.failed_at is None],
+            "disturbance_failed_at": {d: r.failed_at for d, r in found.items()},
+            "disturbance_unstable_trials": [[d, m] for d, r in found.items() for m in r.unstable],
+            "disturbance_trials": sum(r.trials for r in found.values()),
+            "disturbance_workers": min(max(int(workers), 1), len(DIRECTIONS)),
+            "disturbance_resolution": {"relative_to_target": s.resolution, "decisive_multiple": s.decisive},
             "disturbance_settings": {"pulse_s": s.pulse, "recover_s": s.recover, "tol_m": s.tol_m,
-                                     "tol_deg": s.tol_deg}}
+                                     "tol_deg": s.tol_deg, "max_force_N": s.max_force, "max_torque_Nm": s.max_torque}}
 
 
-__all__ = ["DIRECTIONS", "DisturbanceSettings", "disturbance_limits", "survives"]
+def targets_for(force: float, torque: float) -> dict[str, float]:
+    """The target of every direction: `force` [N] along the world axes, `torque` [N m] about the
+    knife's."""
+    return {d: (force if d.endswith("_N") else torque) for d in DIRECTIONS}
+
+
+__all__ = ["DIRECTIONS", "DisturbanceSettings", "Search", "disturbance_limits", "search", "survives", "targets_for"]

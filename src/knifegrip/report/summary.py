@@ -100,8 +100,8 @@ def summary(report: dict, out: Path | None) -> Group:
 
 
 def _grasp_rows(table: Table, report: dict) -> None:
-    """Issue 4's criteria for phase 2, when it ran; the 12 disturbance limits as their least
-    force and least torque against the targets."""
+    """The power grasp's criteria for phase 2, when it ran; the 12 disturbance limits as their
+    least force and least torque against the targets, and how many trials found them."""
     m = report["metrics"]
     if m.get("grasp_type") is None:
         return
@@ -120,6 +120,10 @@ def _grasp_rows(table: Table, report: dict) -> None:
                       _mark(force >= force_goal))
         table.add_row("least disturbance torque limit", f"{torque:.3f} N m", f"≥ {torque_goal:.3g} N m",
                       _mark(torque >= torque_goal))
+        trials = (report.get("phase2") or {}).get("disturbance_trials")
+        if trials is not None:
+            workers = report["phase2"].get("disturbance_workers", 1)
+            table.add_row("disturbance trials", f"{trials} on {workers} worker{'s' * (workers != 1)}", "", "")
 
 
 __all__ = ["HEADLINES", "NONE", "POSITIVE", "Headline", "summary"]
