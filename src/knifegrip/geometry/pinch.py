@@ -11,7 +11,7 @@ top and bottom faces, the farthest from the faces' edges. p1 is the spine-side c
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -40,14 +40,22 @@ def choose_pinch_pair(spec: KnifeSpec, *, behind_heel: float | None = None) -> A
     Raises:
         ParameterError: `behind_heel` is not a finite number in (0, L_h).
     """
-    h, p = spec.handle, knife_profile(spec)
+    h = spec.handle
     if behind_heel is None:
         behind_heel = DEFAULT_BEHIND_HEEL_FRACTION * h.length
     if not (np.isfinite(behind_heel) and 0.0 < behind_heel < h.length):
         raise ParameterError(
             f"behind_heel must be between 0 and the handle length {h.length:g} m (got {behind_heel})."
         )
-    far = -p.x_straight_handle - PINCH_EDGE_CLEARANCE  # KnifeSpec guarantees far ≥ near
+    pair = _pair_behind_heel(spec, float(behind_heel))
+    return replace(pair, p1=pair.p1.copy(), p2=pair.p2.copy(), n1=pair.n1.copy(), n2=pair.n2.copy())  # the cache's stays intact
+
+
+@lru_cache(maxsize=1024)
+def _pair_behind_heel(spec: KnifeSpec, behind_heel: float) -> AntipodalPair:
+    """`choose_pinch_pair`'s pair, cached per knife and crossing: the planner asks for pinches at
+    one crossing for many section angles (the root finding costs ~10 ms)."""
+    far = -knife_profile(spec).x_straight_handle - PINCH_EDGE_CLEARANCE  # KnifeSpec guarantees far ≥ near
     x = -float(np.clip(behind_heel, PINCH_EDGE_CLEARANCE, far))
     family = _across_height(spec)
     xa, xb = family.first.p1[0], family.last.p1[0]
