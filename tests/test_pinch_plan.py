@@ -54,3 +54,41 @@ def test_a_requested_squeeze_is_taken_and_a_narrow_window_refused(chef_plan):
     with pytest.raises(SqueezeRefusal, match="narrower than the thumb force's tracking error"):
         squeeze_of(narrow)
     assert squeeze_of(narrow, 2.5) == 2.5  # a requested squeeze is never refused
+
+
+def _planning_inputs(knife: str, mu: float = 1.0, eta: float = 0.005):
+    from knifegrip.world.contact import ContactSettings
+
+    scene = compile_scene(SceneConfig(knife=resolve_knife(knife), contact=ContactSettings(mu=mu, eta=eta)))
+    data = scene.make_data()
+    k = scene.knife_body_id
+    motors = ActuatorMap.from_model(scene.model, arm_joints=UR10_JOINTS, hand_joints=HAND_JOINTS,
+                                    coupled=COUPLED_JOINTS)
+    params = ContactForceParams(mass=mass_properties(scene.config.knife).mass, mu=mu, eta=eta, kappa=0.8)
+    return scene, motors, params, data.xpos[k].copy(), data.xmat[k].reshape(3, 3).copy(), data.qpos.copy()
+
+
+def test_the_window_bound_contains_the_planned_window(chef_plan):
+    # the bound is the window of the shortest pivot any plan may take, without the motors: the
+    # plan's own window (its longer pivot, the motors' bound) lies inside it, up to its sampling
+    from knifegrip.planning.pinch_plan import BOUND_SLACK, window_bound
+
+    scene, _, params, k_pos, k_rot, _ = _planning_inputs("chef")
+    bound = window_bound(scene, params, PinchPlanSettings(), k_pos, k_rot, chef_plan.plan.pinch)
+    assert bound.f_min <= chef_plan.window.f_min / BOUND_SLACK and bound.f_max >= chef_plan.window.f_max
+
+
+def test_a_knife_whose_torsion_closes_every_window_is_refused_before_any_posture_and_by_the_full_plan_alike():
+    # a box-handled knife at eta = 0.05 m, mu = 0.5 (the paper's far corner): every pinch's board
+    # bound 2 eta F < tau_g lies below its cone bound; the bound says so first, the plan agrees
+    from knifegrip.planning.grasp_plan import GraspPlanError
+
+    scene, motors, params, k_pos, k_rot, qpos = _planning_inputs("nakiri", mu=0.5, eta=0.05)
+    arm = np.array(scene.config.arm_home)
+    with pytest.raises(SqueezeRefusal, match="no pinch of the handle leaves a squeeze window"):
+        plan_pinch(scene, motors, params, PinchPlanSettings(), k_pos, k_rot, qpos, arm)
+    try:
+        full = plan_pinch(scene, motors, params, PinchPlanSettings(window_first=False), k_pos, k_rot, qpos, arm)
+    except GraspPlanError:
+        return  # refused on kinematics: no attempt either
+    assert not attemptable(full.window)

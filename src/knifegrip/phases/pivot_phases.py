@@ -50,9 +50,9 @@ class Settle(Phase):
         try:
             planned = plan_pinch(ep.scene, ep.wiring.actuators, ep.params, ep.settings.pinch_plan(), k_pos, k_rot,
                                  data.qpos.copy(), reading.arm_q.copy())
-        except GraspPlanError as exc:
-            # No pinch realises the strategy on this knife and hand: like an empty squeeze
-            # window, a verdict on the strategy, made before anything moves.
+        except (GraspPlanError, SqueezeRefusal) as exc:
+            # No pinch realises the strategy on this knife and hand, or none leaves a squeeze
+            # window: a verdict on the strategy, made before anything moves.
             return Stop(f"{REFUSED}: {exc}")
         ep.plan, ep.psi, ep.point_k, ep.path, ep.phi = planned.plan, planned.psi, planned.point_k, planned.path, planned.phi
         ep.window, ep.strength, ep.thumb, ep.index = planned.window, planned.strength, planned.thumb, planned.index

@@ -94,7 +94,7 @@ class PivotSettings:
                                  psi_overshoot_deg=self.psi_overshoot_deg,
                                  behind_heel_fraction=self.behind_heel_fraction, pinch_families=self.pinch_families,
                                  plan_options=self.plan_options, t01=self.timing.t01, t12=self.timing.t12,
-                                 cradle_fallback=self.cradle_fallback)
+                                 cradle_fallback=self.cradle_fallback, window_first=self.squeeze is None)
 
 
 __all__ = ["SEARCH_DURATION", "SEARCH_EXTRA_DEG", "PivotSettings", "PivotTiming"]

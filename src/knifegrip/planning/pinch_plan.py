@@ -26,7 +26,9 @@ from knifegrip.geometry import KnifeSpec, Pinch, mass_properties, pivot_point_ca
 from knifegrip.mechanics.contact_forces import ContactForceParams
 from knifegrip.mechanics.pinch_strength import PinchStrength, pinch_strength
 from knifegrip.mechanics.squeeze_window import SqueezeWindow, choose_squeeze, squeeze_window, with_upper_bound
-from knifegrip.planning.grasp_plan import GraspPlan, GraspPlanError, placement_qpos, plan_grasp_in_families, with_approach
+from knifegrip.planning.grasp_plan import (BEHIND_HEEL_CANDIDATES, PINCH_FAMILIES, PSI_RANGE, GraspPlan, GraspPlanError,
+                                           cradle_pinch, level_pinch, palm_rotation_for, placement_qpos,
+                                           plan_grasp_in_families, with_approach)
 from knifegrip.planning.pivot_path import PivotPath
 from knifegrip.planning.pivot_point import choose_pivot_point
 from knifegrip.planning.placement import Placement, cap_point
@@ -45,6 +47,16 @@ CRADLE_LOWERING_DEG: tuple[tuple[float, float], ...] = tuple(
 spine-side and edge-side contacts from the level pinch (`grasp_plan.cradle_pinch`). Chef,
 μ = 0.5: the level pinch's window is empty (creep 9.32 N > board 7.2 N); (4°, 6°) gives
 5.18-6.75 N, and phase 1 and phase 2 pass at its geometric mean, 5.92 N (docs/decisions.md)."""
+
+
+BOUND_SAMPLES = 20
+"""Samples per phase of a window bound (`window_bound`): against the 200 of the planned window,
+the bound's F_min is at most 0.55 % higher and its F_max 0.01 % (four knives, three crossings, five
+cradle pairs, five (μ, η); a bound costs 8 ms instead of 20)."""
+BOUND_SLACK = 0.98
+"""A window bound counts as worth planning from `BOUND_SLACK` × `MIN_WINDOW_RATIO` on: it covers
+the bound's sampling (above) and the shortest pivot's other timing, so that no pinch the full plan
+would attempt is refused by its bound."""
 
 
 class SqueezeRefusal(KnifegripError):
@@ -75,6 +87,10 @@ class PinchPlanSettings:
     cradle_fallback: bool = True
     """Where the level pinch's window is not `attemptable`, plan the cradle pinches
     (`CRADLE_LOWERING_DEG`) and take the widest attemptable window among them."""
+    window_first: bool = True
+    """Before any posture is solved, bound the squeeze window of every pinch the planner could
+    take (`window_prospect`) and refuse at once if none can be attempted; off when the squeeze
+    is forced (the window is then not asked)."""
 
 
 @dataclass(frozen=True)
@@ -113,8 +129,14 @@ def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, se
         arm_q: the arm's joint angles there [rad].
 
     Raises:
+        SqueezeRefusal: no pinch the planner could take has a window worth attempting, found
+            before any posture is solved (`window_prospect`, with `settings.window_first`).
         GraspPlanError: no pinch passes the planner's kinematic checks.
     """
+    if settings.window_first:
+        why = window_prospect(scene, params, settings, k_pos, k_rot)
+        if why:
+            raise SqueezeRefusal(why)
     planned = plan_one_pinch(scene, motors, params, settings, k_pos, k_rot, home_qpos, arm_q)
     if settings.cradle_fallback and not attemptable(planned.window):
         # The level pinch leaves no squeeze window: try pinches lower on the section.
@@ -188,6 +210,64 @@ def cradle_fallback(scene: Scene, motors: ActuatorMap, params: ContactForceParam
     return None
 
 
+def window_bound(scene: Scene, params: ContactForceParams, settings: PinchPlanSettings, k_pos: np.ndarray,
+                 k_rot: np.ndarray, pinch: Pinch) -> SqueezeWindow:
+    """A bound on the squeeze window of `pinch` whatever posture holds it: the window of the shortest
+    pivot any plan may have (ψ at the least of `PSI_RANGE`, plus the overshoot), which meets fewer
+    poses than a longer one, without the motors' bound, on `BOUND_SAMPLES` samples a phase."""
+    spec = scene.config.knife
+    mp = mass_properties(spec)
+    psi = PSI_RANGE[0] + np.radians(settings.psi_overshoot_deg)
+    _, path, _ = choose_pivot_point(
+        pivot_point_candidates(spec), k_rot, k_pos, mp.com, pinch.p1, pinch.p2, phi=np.radians(settings.phi_deg),
+        psi=psi, t01=settings.t01, t12=settings.t12, corner_phi=np.radians(settings.corner_phi_deg))
+    return squeeze_window(params, path, inertia=mp.inertia, edge_margin=edge_margin(spec, pinch),
+                          normals=(pinch.n1, pinch.n2), samples=BOUND_SAMPLES)
+
+
+def window_prospect(scene: Scene, params: ContactForceParams, settings: PinchPlanSettings, k_pos: np.ndarray,
+                    k_rot: np.ndarray) -> str:
+    """"" if some pinch the planner could take (every crossing its families try, the level pinch
+    and, with `cradle_fallback`, the cradle pinches) has a `window_bound` worth attempting (at
+    `BOUND_SLACK`); else why not, from the widest bound. The first such pinch ends the search."""
+    spec = scene.config.knife
+    height = float(k_pos[2] - scene.config.board.top_z)
+    _, on_spine = palm_rotation_for(k_rot)
+    lowerings = [None]
+    if settings.cradle_fallback and spec.handle.shape != "box":
+        lowerings += [(np.radians(a), np.radians(b)) for a, b in CRADLE_LOWERING_DEG]
+    best: tuple[float, str] | None = None
+    for fraction in planned_crossings(settings):
+        behind = fraction * spec.handle.length
+        for lower in lowerings:
+            pinch = (level_pinch(spec, k_rot, height, behind, on_spine) if lower is None
+                     else cradle_pinch(spec, k_rot, height, behind, on_spine, lower))
+            w = window_bound(scene, params, settings, k_pos, k_rot, pinch)
+            ratio = w.f_max / w.f_min if w.feasible else 0.0
+            if ratio >= BOUND_SLACK * MIN_WINDOW_RATIO:
+                return ""
+            if best is None or ratio > best[0]:
+                what = "level" if lower is None else f"cradled {np.degrees(lower[0]):g}°/{np.degrees(lower[1]):g}°"
+                why = w.reason if not w.feasible else (f"its window {w.f_min:.3g}-{w.f_max:.3g} N is narrower than "
+                                                         f"the thumb force's tracking error (a factor {MIN_WINDOW_RATIO:g})")
+                best = (ratio, f"ℓ {1000 * behind:.0f} mm behind the heel, {what}: {why}")
+    return f"no pinch of the handle leaves a squeeze window (the widest even on the shortest pivot: {best[1]})"
+
+
+def planned_crossings(settings: PinchPlanSettings) -> tuple[float, ...]:
+    """Every crossing of ℓ (a fraction of the handle behind the heel) the plan may try, in order."""
+    if settings.behind_heel_fraction is not None:
+        return (settings.behind_heel_fraction,)
+    tries = [settings.plan_options] if settings.plan_options is not None else [
+        PINCH_FAMILIES[name] for name in settings.pinch_families]
+    found: list[float] = []
+    for keywords in tries:
+        for fraction in keywords.get("candidates", BEHIND_HEEL_CANDIDATES):
+            if fraction not in found:
+                found.append(fraction)
+    return tuple(found)
+
+
 def squeeze_of(window: SqueezeWindow, requested: float | None = None) -> float:
     """The squeeze to pivot with [N]: `requested` if given (the window is then not asked), else
     the window's choice (`choose_squeeze`) when it is `attemptable`.
@@ -235,6 +315,8 @@ def edge_margin(spec: KnifeSpec, pinch: Pinch) -> float:
 
 __all__ = [
     "CRADLE_LOWERING_DEG",
+    "BOUND_SAMPLES",
+    "BOUND_SLACK",
     "MIN_WINDOW_RATIO",
     "PinchPlan",
     "PinchPlanSettings",
@@ -245,5 +327,8 @@ __all__ = [
     "fingertip_points",
     "plan_one_pinch",
     "plan_pinch",
+    "planned_crossings",
     "squeeze_of",
+    "window_bound",
+    "window_prospect",
 ]
