@@ -163,3 +163,38 @@ def test_run_reruns_bit_for_bit_from_its_report_with_live_progress(capsys, tmp_p
         assert x.files == y.files
         for name in x.files:
             assert np.array_equal(x[name], y[name], equal_nan=x[name].dtype.kind == "f"), name
+
+
+def test_a_run_never_shares_its_directory_with_another_runs_files(tmp_path, capsys, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "out"
+    assert main(["run", "--phases", "pivot", "--quiet", "--set", "outputs.html=false", "--out", str(out)]) == 0
+    assert (out / "timeseries.npz").exists() and (out / "tip_slip.png").exists()
+    err = _bad_input(capsys, ["run", "--phases", "settle", "--quiet", "--out", str(out)])
+    assert "--force" in err and (out / "timeseries.npz").exists()  # refused, nothing touched
+    assert main(["run", "--phases", "settle", "--quiet", "--out", str(out), "--force"]) == 0
+    # the settle-only run replaced the pivot's: none of its time series or plots is left beside it
+    assert json.loads((out / "report.json").read_text())["phases"][-1]["name"] == "settle"
+    assert not (out / "timeseries.npz").exists() and not (out / "tip_slip.png").exists()
+    (tmp_path / "notes").mkdir()
+    (tmp_path / "notes" / "mine.txt").write_text("x")
+    assert "no run" in _bad_input(capsys, ["run", "--phases", "settle", "--out", str(tmp_path / "notes"), "--force"])
+    assert (tmp_path / "notes" / "mine.txt").exists()
+
+
+def test_without_out_each_run_writes_a_new_directory(tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    for _ in range(2):
+        assert main(["run", "--phases", "settle", "--quiet", "--knife", "paring"]) == 0
+    made = sorted(p.name for p in (tmp_path / "runs").iterdir())
+    assert len(made) == 2 and all(name.startswith("paring-") for name in made)
+
+
+def test_the_knife_table_fits_80_columns_and_names_its_units(capsys, monkeypatch) -> None:
+    monkeypatch.setenv("COLUMNS", "80")
+    assert main(["knives"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines and max(len(line) for line in lines) <= 80
+    header = "\n".join(lines[:5])
+    assert all(unit in header for unit in ("[g]", "[mm]", "[kg mm²]"))
+    assert sum(line.split()[0] in ("chef", "paring", "cleaver") for line in lines if line.strip()) == 3

@@ -52,6 +52,8 @@ def _add_contact_flags(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from knifegrip.geometry.library import BUILTIN_KNIVES  # noqa: PLC0415 (their names, for the help)
+
     parser = _Parser(prog="knifegrip", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"knifegrip {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -76,12 +78,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="print the resolved scenario as TOML (defaults included) and exit")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override any scenario field by its dotted key, e.g. --set timing.t12=4.0 (repeatable)")
-    p.add_argument("--knife", default=None, help="built-in knife name or a knife file (.toml) (default chef)")
+    p.add_argument("--knife", default=None,
+                   help=f"a built-in knife ({', '.join(BUILTIN_KNIVES)}) or a knife file (.toml) (default chef)")
     _add_contact_flags(p)
     p.add_argument("--seed", type=int, default=None, help="recorded in the report (the episode is deterministic)")
     p.add_argument("--phases", choices=("pivot", "settle", "grasp", "lift", "all"), default=None,
                    help="how far to run: settle (only let the knife settle), pivot (approach, pinch and pivot: phase 1), "
-                        "grasp (phase 1 + phase 2 until the grasp is formed: wrap, cage, release, tighten), "
+                        "grasp (phase 1 + phase 2 until the grasp is formed: wrap, cage, tighten and, where "
+                        "needed, palm seat and rewrap), "
                         "lift (also lift, present and hold), all (also the disturbance test; the default)")
     p.add_argument("--disturbance", action=argparse.BooleanOptionalAction, default=None,
                    help="with --phases all: the disturbance test after the hold (12 pulse directions, default on)")
@@ -92,7 +96,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tip-slip-limit", type=float, default=None, help="largest allowed point slip [m] (default 0.005)")
     p.add_argument("--json", action="store_true", help="print only the report, as JSON")
     p.add_argument("--quiet", action="store_true", help="print nothing")
-    p.add_argument("--out", default="runs/default", help="output directory")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="output directory (default: a new runs/<knife>-<date>-<time>); a run never shares "
+                        "its directory: an existing non-empty DIR is refused unless --force")
+    p.add_argument("--force", action="store_true",
+                   help="replace the run in an existing --out DIR: its files are removed first")
     p.add_argument("--video", action=argparse.BooleanOptionalAction, default=None,
                    help="render the episode to DIR/episode.mp4, 30 fps H.264 (overrides outputs.video)")
     p.add_argument("--camera", default=None,

@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import sys
+from datetime import datetime
 from pathlib import Path
 
 import mujoco
 
 from knifegrip.errors import InputError
 from knifegrip.geometry import BUILTIN_KNIVES, resolve_knife
-from knifegrip.report.knife_summary import knife_summary
+from knifegrip.report.knife_summary import knife_summary, knife_table
 from knifegrip.scenario import Scenario, load_scenario, override, parse_assignment, scenario_to_toml
 from knifegrip.world.contact import ContactSettings
 
@@ -40,21 +42,8 @@ def knives(args: argparse.Namespace) -> int:
         print(json.dumps(rows, indent=2))
         return 0
     from rich.console import Console  # noqa: PLC0415
-    from rich.table import Table  # noqa: PLC0415
 
-    table = Table(title="knives (knife frame: x butt->point, y toward the spine, origin at the heel)")
-    for col in ("name", "mass [g]", "com [mm]", "principal inertia [kg mm^2]", "pinch p1 / p2 [mm]"):
-        table.add_column(col)
-    for r in rows:
-        mm = lambda v: "(" + ", ".join(f"{1e3 * x:.1f}" for x in v) + ")"  # noqa: E731
-        table.add_row(
-            r["name"],
-            f"{1e3 * r['mass_kg']:.1f}",
-            mm(r["com_m"]),
-            ", ".join(f"{1e6 * x:.1f}" for x in r["principal_inertia_kgm2"]),
-            f"{mm(r['antipodal_m'][0])} / {mm(r['antipodal_m'][1])}",
-        )
-    Console().print(table)
+    Console().print(knife_table(rows))
     return 0
 
 
@@ -99,9 +88,9 @@ def run(args: argparse.Namespace) -> int:
     if args.print_config:
         print(scenario_to_toml(scenario), end="")
         return 0
-    out = Path(args.out)
     view_speed = _view_speed(args)
     workers = _workers(args)
+    out = run_directory(args.out, scenario, force=args.force)
     if args.quiet or args.json:
         report = run_scenario(scenario, out, view_speed=view_speed, workers=workers)
     else:
@@ -128,6 +117,38 @@ def _view_speed(args: argparse.Namespace) -> float | None:
     if not args.view:
         return None
     return 1.0 if args.speed is None else args.speed
+
+
+def run_directory(out: str | None, scenario: Scenario, *, force: bool = False, now: datetime | None = None) -> Path:
+    """The directory a run writes into, ready for it: `out`, or a new runs/<knife>-<date>-<time>.
+    A run never shares a directory with another one's files, whose plots and time series would
+    sit beside its report (and `knifegrip plot` would mix them): an existing `out` must be empty,
+    or, with `force`, hold a run, which is removed first.
+
+    Raises:
+        InputError: `out` is a file, holds files and `force` is not given, or holds files that
+            are not a run's (no report.json or scenario.toml) even with `force`.
+    """
+    if out is None:
+        stamp = (now or datetime.now()).strftime("%Y%m%d-%H%M%S")
+        base = Path("runs") / f"{resolve_knife(scenario.knife).name}-{stamp}"
+        path, k = base, 1
+        while path.exists():
+            k += 1
+            path = base.with_name(f"{base.name}-{k}")
+        return path
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"--out {out} is a file, not a directory.")
+    if path.is_dir() and any(path.iterdir()):
+        if not force:
+            raise InputError(f"--out {out} already holds files; a run never shares its directory: "
+                             "give another --out, or --force to replace the run there.")
+        if not ((path / "report.json").exists() or (path / "scenario.toml").exists()):
+            raise InputError(f"--out {out} holds files but no run (no report.json or scenario.toml); "
+                             "--force only replaces a run: give another --out.")
+        shutil.rmtree(path)
+    return path
 
 
 def _workers(args: argparse.Namespace) -> int:

@@ -24,4 +24,27 @@ def knife_summary(spec: KnifeSpec) -> dict:
     }
 
 
-__all__ = ["knife_summary"]
+
+
+
+def knife_table(rows: list[dict]):
+    """A `rich` table of `knife_summary` rows that fits 80 columns: every number with its unit in
+    the header, in the knife frame (x butt -> point, y toward the spine, origin at the heel; the
+    centre of mass and the pinch lie in the blade's plane, z = 0)."""
+    from rich import box  # noqa: PLC0415 (rich is only needed to print)
+    from rich.table import Table  # noqa: PLC0415
+
+    table = Table(title="knife frame: x butt -> point, y toward the spine, 0 at the heel",
+                  box=box.SIMPLE_HEAD, title_justify="left", pad_edge=False)
+    from rich.text import Text  # noqa: PLC0415
+
+    for header in ("knife", "mass\n[g]", "CoM x\n[mm]", "CoM y\n[mm]", "principal inertia\n[kg mm²]",
+                   "pinch x\n[mm]", "pinch y\n[mm]"):  # Text: "[g]" is no markup
+        table.add_column(Text(header), justify="left" if header == "knife" else "right", no_wrap=True)
+    for r in rows:
+        (x, y, _), (_, y2, _) = r["antipodal_m"]
+        table.add_row(r["name"], f"{1e3 * r['mass_kg']:.1f}", f"{1e3 * r['com_m'][0]:.1f}", f"{1e3 * r['com_m'][1]:.1f}",
+                      " ".join(f"{1e6 * v:.0f}" for v in r["principal_inertia_kgm2"]), f"{1e3 * x:.1f}",
+                      f"±{1e3 * abs(y - y2) / 2:.1f}")
+    return table
+__all__ = ["knife_summary", "knife_table"]
