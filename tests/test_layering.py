@@ -8,7 +8,10 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "knifegrip"
 ORDER = ["geometry", "planning", "mechanics", "control", "sim"]
 TOP = {"cli", "commands", "report"}
-BASE = {"errors", "__init__", "jit"}  # shared by every layer (jit loads _kernels, which imports mechanics, lazily)
+BASE = {"errors", "__init__", "jit", "provenance"}
+"""Shared by every layer (jit loads _kernels, which imports mechanics, lazily)."""
+LEAVES = ("provenance",)
+"""Base modules that import no other part of knifegrip but the package's `__init__`."""
 
 
 def _layer(module: str) -> str | None:
@@ -38,3 +41,9 @@ def test_layer_imports_only_earlier_layers(layer: str) -> None:
             if target is None:
                 continue
             assert target in allowed, f"{path.name} ({layer}) imports {module}"
+
+
+@pytest.mark.parametrize("name", LEAVES)
+def test_leaf_base_modules_import_no_layer(name: str) -> None:
+    for module in _imports(SRC / f"{name}.py"):
+        assert _layer(module) is None, f"{name}.py imports {module}"

@@ -16,7 +16,8 @@ What a run writes into its directory::
 
 Report keys: success, reason, failure_phase (the phase that ended a failed episode, "invariants"
 when phase 1 ran but failed the judge), phases [{name, success, t_start, t_end, reason}], metrics, knife,
-params, scenario, timing {wall_s (the episode, phase 2 included), sim_s, realtime_factor[, disturbance_wall_s, video_wall_s]}, versions, outputs,
+params, scenario, timing {wall_s (the episode, phase 2 included), sim_s, realtime_factor[, disturbance_wall_s, video_wall_s]}, versions
+(`versions()`, with the platform fingerprint), outputs,
 final_grasp (with outputs.html); phase 1 adds pinch and squeeze_window.
 """
 
@@ -32,6 +33,7 @@ import numpy as np
 
 from knifegrip import __version__
 from knifegrip.geometry import mass_properties
+from knifegrip.provenance import fingerprint_id, platform_fingerprint
 from knifegrip.report.grasp_report import judge_grasp
 from knifegrip.report.knife_summary import knife_summary
 from knifegrip.report.outputs import RunOutputs
@@ -46,9 +48,14 @@ TIMING_KEYS = ("timing",)
 
 
 def versions() -> dict:
-    """The software the run used."""
+    """The software the run used, and the platform fingerprint its bits depend on
+    (`knifegrip.provenance`: BLAS kernels, the CPU numba compiles for, library versions) with its
+    id. On one machine a rerun has the same fingerprint, so it stays in the part of the report a
+    rerun must reproduce (not in `TIMING_KEYS`): a rerun elsewhere differs there first."""
+    fingerprint = platform_fingerprint()
     return {"knifegrip": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
-            "python": platform.python_version(), "platform": platform.platform()}
+            "python": platform.python_version(), "platform": platform.platform(),
+            "platform_fingerprint": fingerprint, "platform_fingerprint_id": fingerprint_id(fingerprint)}
 
 
 def run_scenario(scenario: Scenario, out: Path | None = None, *, observer: TickObserver | None = None,
