@@ -1,11 +1,8 @@
 """The compiled kernels (knifegrip.jit) give the numbers of the Python source they are compiled
 from, bit for bit: on random inputs, on the arguments of an episode's ticks, and over a whole
-episode run interpreted against the pin (which is the compiled episode)."""
+episode run interpreted against the same episode run compiled in this process."""
 
-import importlib.util
-import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,15 +10,6 @@ import pytest
 from knifegrip import _kernels, jit
 from knifegrip.geometry import fixed_order as fo
 from knifegrip.mechanics import contact_forces as cf
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _pin_report():
-    spec = importlib.util.spec_from_file_location("pin_report", ROOT / "benchmarks" / "pin_report.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _copy(args):
@@ -199,16 +187,16 @@ def test_each_kernel_is_its_source_on_an_episodes_ticks_and_on_random_inputs(che
     assert all(randomised for _, randomised in results), name
 
 
-def test_an_interpreted_episode_is_the_compiled_one_bit_for_bit():
-    """KNIFEGRIP_JIT=0 (the same functions, interpreted) runs the pinned episode to the last bit."""
-    pin_report = _pin_report()
+def test_an_interpreted_episode_is_the_compiled_one_bit_for_bit(pin_report, compiled_chef_episode):
+    """KNIFEGRIP_JIT=0 (the same functions, interpreted) runs the default chef phase-1 episode to
+    the last bit of the compiled run in this process (every time-series field, the metrics)."""
     before = jit.enabled()
     jit.enable(False)
     try:
-        now = pin_report.fingerprint()
+        interpreted = pin_report.fingerprint()
     finally:
         jit.enable(before)
-    assert not pin_report.differences(json.loads(pin_report.PIN.read_text()), now)
+    assert not pin_report.differences(compiled_chef_episode, interpreted)
 
 
 def test_the_kernels_are_on_by_default_and_off_when_asked(monkeypatch):

@@ -8,9 +8,9 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "knifegrip"
 ORDER = ["geometry", "planning", "mechanics", "control", "sim"]
 TOP = {"cli", "commands", "report"}
-BASE = {"errors", "__init__", "jit", "provenance"}
+BASE = {"errors", "__init__", "jit", "provenance", "tolerances"}
 """Shared by every layer (jit loads _kernels, which imports mechanics, lazily)."""
-LEAVES = ("provenance",)
+LEAVES = ("provenance", "tolerances")
 """Base modules that import no other part of knifegrip but the package's `__init__`."""
 
 
