@@ -118,7 +118,8 @@ def test_window_shrinks_as_eta_grows(chef):
 def test_window_widens_as_mu_grows(chef):
     windows = [window(chef, mu, 0.005) for mu in (0.5, 1.0, 2.0, 4.0)]
     assert all(b.f_min < a.f_min for a, b in zip(windows, windows[1:]))
-    # The board bound does not involve friction at all.
+    # The board bound does not involve friction at all: mu enters none of its arithmetic (it
+    # bounds the cone, not the solved system), so the very same operations give the same bits.
     assert all(w.f_max_f0 == windows[0].f_max_f0 for w in windows)
     assert all(w.feasible for w in windows)
 
@@ -135,7 +136,12 @@ def test_board_bound_is_a_torque_limit(chef):
     assert torque > 0.0
     for w, eta in zip(windows, (0.001, 0.02, 0.1) * 2):
         assert w.f_max_f0 * eta == pytest.approx(torque, rel=1e-12)
-        assert w.f0_margin == windows[0].f0_margin and w.t_f0 == windows[0].t_f0
+        # The margin is the quasi-static f0 at F = 0, tau_g / L0, whatever eta is: one number in
+        # exact arithmetic, but eta enters the solved system, so the BLAS kernels' rounding may
+        # move it (by 1 ulp measured under the Haswell, Sandybridge and Prescott kernels, none
+        # under SkylakeX). The binding sample is one and the same.
+        np.testing.assert_array_max_ulp(w.f0_margin, windows[0].f0_margin, maxulp=4)
+        assert w.t_f0 == windows[0].t_f0
 
 
 def test_chef_window_at_small_torsion_agrees_with_the_experiment(chef):
