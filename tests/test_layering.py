@@ -8,9 +8,9 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "knifegrip"
 ORDER = ["geometry", "planning", "mechanics", "control", "sim"]
 TOP = {"cli", "commands", "report"}
-BASE = {"errors", "__init__", "jit", "provenance", "tolerances"}
+BASE = {"errors", "__init__", "jit", "provenance", "tolerances", "mujoco_warnings"}
 """Shared by every layer (jit loads _kernels, which imports mechanics, lazily)."""
-LEAVES = ("provenance", "tolerances")
+LEAVES = ("provenance", "tolerances", "mujoco_warnings")
 """Base modules that import no other part of knifegrip but the package's `__init__`."""
 
 

@@ -296,13 +296,17 @@ def test_forearm_base_at_mount_fingers_along_mount_z() -> None:
 # --- building --------------------------------------------------------------------------
 
 
-def test_builds_quietly_from_any_directory(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_builds_quietly_from_any_directory(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                          caplog: pytest.LogCaptureFixture) -> None:
+    from knifegrip.mujoco_warnings import LOGGER  # noqa: PLC0415 (conftest routes MuJoCo's warnings there)
+
     monkeypatch.chdir(tmp_path)
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), caplog.at_level("WARNING", logger=LOGGER.name):
         warnings.simplefilter("error")  # MuJoCo reports attach conflicts as UserWarning
         spec, _ = _scene()
         m = spec.compile()
         xml = spec.to_xml()
+    assert not [r for r in caplog.records if r.name == LOGGER.name]  # no MuJoCo warning
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
     assert mujoco.MjModel.from_xml_string(xml).nu == m.nu == 20
     assert m.opt.iterations == mujoco.MjSpec().option.iterations  # the scene's, not the gym's 20

@@ -143,7 +143,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             if rerun is not None:
                 return rerun
         from knifegrip import commands  # noqa: PLC0415 (mujoco loads after MUJOCO_GL is set)
+        from knifegrip.mujoco_warnings import route_mujoco_warnings  # noqa: PLC0415
 
+        route_mujoco_warnings(quiet=bool(getattr(args, "quiet", False)))  # to stderr, not ./MUJOCO_LOG.TXT
         return commands.dispatch(args)
     except InputError as err:
         print(f"knifegrip: error: {err}", file=sys.stderr)
