@@ -2,12 +2,17 @@
 
 * Offscreen rendering: MuJoCo reads MUJOCO_GL once, at its first import, so the backend is chosen
   here, before any test module imports mujoco (EGL without a display, as the command line does).
+* One BLAS thread per process: the suite runs on `-n auto` xdist workers (pyproject.toml), each
+  running one episode at a time on matrices far too small to split; more OpenBLAS threads would
+  only contend for the same cores. Set in the environment too, for the processes tests start
+  (the command line, sweep workers, Ray).
 * MuJoCo's warnings go to the ``knifegrip.mujoco`` logger (`knifegrip.mujoco_warnings`), not to
   a MUJOCO_LOG.TXT in the working directory.
 * The suite leaves the repository as it found it: at the end of the session no file may be new
   in the work tree (`git status`, ignored files included, caches left out), else the session
   fails and names them. Skipped where git or the work tree is not at hand.
-* Episodes several test modules read are run once per process (session fixtures below).
+* Episodes several test modules read are run once per worker (session fixtures below); tests
+  that share one are grouped onto one xdist worker (``xdist_group``) where it is expensive.
 """
 
 from __future__ import annotations
@@ -23,10 +28,15 @@ import pytest
 
 if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
     os.environ["MUJOCO_GL"] = "egl"
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import threadpoolctl  # noqa: E402
 
 from knifegrip.mujoco_warnings import route_mujoco_warnings  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
+_BLAS_LIMIT = threadpoolctl.threadpool_limits(limits=1, user_api="blas")  # libraries already loaded
 route_mujoco_warnings()
 
 CACHE_PARTS = ("__pycache__", ".pytest_cache")
@@ -85,6 +95,38 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
 
 
+# --------------------------------------------------------------------------- the longest first
+
+LONGEST_FIRST = (
+    "tests/test_sweep_backends.py",  # four all-phase episodes in worker processes (local pool, Ray)
+    "tests/test_cli.py::test_run_reruns_bit_for_bit_from_its_report_with_live_progress",  # two all-phase episodes
+    "tests/test_power_grasp.py",  # with the cradle test of test_pivot_episode.py (the μ = 0.5 planning)
+    "tests/test_pivot_episode.py::test_the_chef_at_low_friction_pivots_in_a_cradle_pinch",
+    "tests/test_palm_seat.py",
+    "tests/test_bench.py",
+    "tests/test_jit.py",
+)
+"""Node-id prefixes run before all other tests, in this order (measured with --durations). With
+``--no-loadscope-reorder`` xdist hands out work in collection order, so the longest runs start
+first and no worker is left with one of them at the end. Order only: a stale entry costs time,
+never a result."""
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    def rank(item: pytest.Item) -> int:
+        return next((k for k, prefix in enumerate(LONGEST_FIRST) if item.nodeid.startswith(prefix)), len(LONGEST_FIRST))
+
+    items.sort(key=rank)  # stable: the collection order within each rank
+    # xdist queues the next unit on each worker before its first ends, and the one queued behind
+    # the first entry (the sweep back-ends, minutes of worker processes) waits for it: make the
+    # third unit in line one quick ungrouped test, so the third entry goes to the other worker.
+    lead = sum(1 for item in items if rank(item) < 2)
+    quick = next((k for k, item in enumerate(items) if rank(item) == len(LONGEST_FIRST)
+                  and item.get_closest_marker("xdist_group") is None), None)
+    if quick is not None:
+        items.insert(lead, items.pop(quick))
+
+
 # --------------------------------------------------------------------------- shared episodes
 
 
@@ -101,7 +143,9 @@ def pin_report():
 def default_chef_pivot(pin_report):
     """(scene, run) of the default chef phase-1 episode, compiled kernels on (`pin_report.run_default`).
 
-    Its users read only the run's phases, plan, metrics and log."""
+    Read-only for all but one test: `test_power_grasp.py`'s phase-2 fixture continues its live
+    state; every other user reads only the run's phases, plan, metrics and log, which phase 2
+    leaves as they are."""
     from knifegrip import jit  # noqa: PLC0415
 
     before = jit.enabled()
@@ -116,3 +160,18 @@ def default_chef_pivot(pin_report):
 def compiled_chef_episode(pin_report, default_chef_pivot) -> dict:
     """`pin_report`'s summary of the default chef phase-1 episode, run compiled in this process."""
     return pin_report.summarize(default_chef_pivot[1])
+
+
+@pytest.fixture(scope="session")
+def chef_mu_half_pivot():
+    """(scenario, scene, run) of the chef's phase 1 at μ = 0.5 (the cradle pinch; ≈ 15 s of planning).
+
+    Read by `test_pivot_episode.py`'s cradle test; its live state is continued by
+    `test_power_grasp.py`'s roll-torque test alone. Both are in the xdist group "test_power_grasp"."""
+    from knifegrip.scenario import Scenario  # noqa: PLC0415
+    from knifegrip.sim.pivot_episode import run_pivot  # noqa: PLC0415
+    from knifegrip.sim.scene import compile_scene  # noqa: PLC0415
+
+    scenario = Scenario(knife="chef", mu=0.5)
+    scene = compile_scene(scenario.scene_config())
+    return scenario, scene, run_pivot(scene, scenario.pivot_settings())

@@ -12,6 +12,9 @@ from knifegrip.cli import main
 from knifegrip.scenario import Scenario, override
 from knifegrip.sim.pivot_episode import PHASES
 
+pytestmark = pytest.mark.xdist_group("test_bench")
+"""On one xdist worker: the replay tests share `recorded`, an instrumented episode."""
+
 
 @pytest.fixture(scope="module")
 def recorded():

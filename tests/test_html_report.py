@@ -18,6 +18,9 @@ from knifegrip.report.render import RenderError
 from knifegrip.sim.episode_log import EpisodeLog
 from knifegrip.sim.pivot_episode import PHASES
 
+pytestmark = pytest.mark.xdist_group("test_html_report")
+"""On one xdist worker: the browser tests share one headless Chromium."""
+
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")
 FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",

@@ -11,6 +11,9 @@ from knifegrip import _kernels, jit
 from knifegrip.geometry import fixed_order as fo
 from knifegrip.mechanics import contact_forces as cf
 
+pytestmark = pytest.mark.xdist_group("test_jit")
+"""On one xdist worker: the module's tests share `checked`, an instrumented episode (≈ 20 s)."""
+
 
 def _copy(args):
     """Copies of the array arguments, inside tuples too (a kernel's argument tuples)."""

@@ -14,6 +14,9 @@ from knifegrip.sim.pivot_episode import run_pivot
 from knifegrip.sim.power_grasp_episode import GraspSettings, run_power_grasp
 from knifegrip.sim.scene import compile_scene
 
+pytestmark = pytest.mark.xdist_group("test_palm_seat")
+"""On one xdist worker: the module's tests share the paring's phase 2."""
+
 
 def _paring(settings: GraspSettings | None = None, stop_after: str = "hold"):
     scenario = Scenario(knife="paring")

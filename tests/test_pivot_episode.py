@@ -11,9 +11,9 @@ from knifegrip.sim.scene import SceneConfig, compile_scene
 
 
 @pytest.fixture(scope="module")
-def chef_run():
-    scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
-    run = run_pivot(scene, PivotSettings())
+def chef_run(default_chef_pivot):
+    """The default chef episode (conftest: the run the pin test and test_jit read too)."""
+    _, run = default_chef_pivot
     return run, pivot_metrics(run)
 
 
@@ -192,15 +192,17 @@ def test_a_knife_no_pinch_fits_is_refused_before_anything_moves():
     assert run.knife_motion_before_pivot_m == 0.0
 
 
-def test_the_chef_at_low_friction_pivots_in_a_cradle_pinch():
+@pytest.mark.xdist_group("test_power_grasp")  # whose roll-torque test continues the same run (conftest)
+def test_the_chef_at_low_friction_pivots_in_a_cradle_pinch(chef_mu_half_pivot):
     # mu = 0.5: the level pinch's window is empty (creep bound 9.32 N above the board bound 7.2 N;
     # forced at 6.5 N the index crept 2.8 mm up the handle and slid off at psi = 14 deg). Both
     # contacts lower on the section open the window, and the pivot meets every invariant in it.
     from knifegrip.sim.contact import ContactSettings
     from knifegrip.sim.pivot_episode import MIN_WINDOW_RATIO
 
-    scene = compile_scene(SceneConfig(knife=resolve_knife("chef"), contact=ContactSettings(mu=0.5)))
-    run = run_pivot(scene, PivotSettings())
+    scenario, scene, run = chef_mu_half_pivot  # shared with test_power_grasp (conftest)
+    assert scene.config == SceneConfig(knife=resolve_knife("chef"), contact=ContactSettings(mu=0.5))
+    assert scenario.pivot_settings() == PivotSettings()
     assert run.success, run.reason
     assert run.plan.pinch.edge_angle is not None
     lo, hi = run.squeeze_window

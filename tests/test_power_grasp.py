@@ -6,16 +6,21 @@ import numpy as np
 import pytest
 
 from knifegrip.scenario import Scenario
-from knifegrip.sim.pivot_episode import run_pivot
+from knifegrip.sim.pivot_episode import PivotSettings, run_pivot
 from knifegrip.sim.power_grasp_episode import GraspSettings, run_power_grasp
 from knifegrip.sim.scene import compile_scene
 
+pytestmark = pytest.mark.xdist_group("test_power_grasp")
+"""On one xdist worker: the module's tests share the chef's phase 2; with the cradle test of
+test_pivot_episode.py, which reads the μ = 0.5 phase 1 that the roll-torque test continues."""
+
 
 @pytest.fixture(scope="module")
-def chef_phase2():
+def chef_phase2(default_chef_pivot):
+    """Phase 2 continuing conftest's default chef phase 1 (the only user of its live state)."""
     scenario = Scenario(knife="chef")
-    scene = compile_scene(scenario.scene_config())
-    pivot = run_pivot(scene, scenario.pivot_settings())
+    scene, pivot = default_chef_pivot
+    assert scene.config == scenario.scene_config() and scenario.pivot_settings() == PivotSettings()
     assert pivot.success, pivot.reason
     return pivot, run_power_grasp(scene, pivot, GraspSettings(try_release=False))
 
@@ -294,7 +299,7 @@ def test_the_hold_stiffens_the_wrap_about_its_posture_without_changing_its_press
     ep.restore(snap)
 
 
-def test_the_chef_at_mu_half_resists_issue_4s_roll_torque_about_its_handle():
+def test_the_chef_at_mu_half_resists_issue_4s_roll_torque_about_its_handle(chef_mu_half_pivot):
     """Issue 4's hardest target: at μ = 0.5 (the cradle pinch) the held chef comes back from a +rx
     pulse (roll about the handle) of m‖g‖ × 0.05 m, with the hold's stiffened wrap
     (`hold_stiffness`); the roll used to get through at 0.082 N m (docs/decisions.md, Session 10)."""
@@ -302,9 +307,8 @@ def test_the_chef_at_mu_half_resists_issue_4s_roll_torque_about_its_handle():
     from knifegrip.report.grasp_report import STANDARD_GRAVITY, GraspLimits
     from knifegrip.sim.disturbance import DisturbanceSettings, survives
 
-    scenario = Scenario(knife="chef", mu=0.5)
-    scene = compile_scene(scenario.scene_config())
-    pivot = run_pivot(scene, scenario.pivot_settings())
+    scenario, scene, pivot = chef_mu_half_pivot  # the only test that continues its live state (conftest)
+    assert scenario == Scenario(knife="chef", mu=0.5)
     assert pivot.success, pivot.reason
     grasp = run_power_grasp(scene, pivot, scenario.grasp.to_settings())
     assert grasp.success and grasp.grasp_type == "power", grasp.reason

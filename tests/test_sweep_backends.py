@@ -9,6 +9,9 @@ from knifegrip.sweep.local_pool import run_local
 from knifegrip.sweep.plan import plan_sweep
 from knifegrip.sweep.spec import sweep_from_mapping
 
+pytestmark = pytest.mark.xdist_group("test_sweep_backends")
+"""On one xdist worker: both tests read `local_results` (two all-phase episodes)."""
+
 SETTLE = """
 [base]
 phases = "settle"
