@@ -6,6 +6,9 @@
   running one episode at a time on matrices far too small to split; more OpenBLAS threads would
   only contend for the same cores. Set in the environment too, for the processes tests start
   (the command line, sweep workers, Ray).
+* Ray's workers at the priority of every other process (Ray's default niceness is 15): beside the
+  other xdist worker a niced worker gets a fraction of a core, and the Ray test took 2-4 times as
+  long as the local pool on the same runs.
 * MuJoCo's warnings go to the ``knifegrip.mujoco`` logger (`knifegrip.mujoco_warnings`), not to
   a MUJOCO_LOG.TXT in the working directory.
 * The suite leaves the repository as it found it: at the end of the session no file may be new
@@ -30,6 +33,7 @@ if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
     os.environ["MUJOCO_GL"] = "egl"
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_var] = "1"
+os.environ.setdefault("RAY_worker_niceness", "0")
 
 import threadpoolctl  # noqa: E402
 
