@@ -24,6 +24,8 @@ seed = 3
 runs = 2
 [base]
 knife = "chef"                # inside its squeeze window over the whole range: the pivot runs
+disturbance = false           # phases 1 and 2 in the workers; the disturbance search (40 s an
+                              # episode, the same code in any process) reruns in test_cli.py
 [axes]
 mu = { range = [1.0, 2.0] }
 knife_yaw_deg = { range = [-10, 10] }
