@@ -102,8 +102,8 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
 # --------------------------------------------------------------------------- the longest first
 
 LONGEST_FIRST = (
-    "tests/test_sweep_backends.py",  # four all-phase episodes in worker processes (local pool, Ray)
-    "tests/test_cli.py::test_run_reruns_bit_for_bit_from_its_report_with_live_progress",  # two all-phase episodes
+    "tests/test_cli.py::test_run_reruns_bit_for_bit_from_its_report_with_live_progress",  # two full default episodes
+    "tests/test_sweep_backends.py",  # four phase-1-and-2 episodes in worker processes (local pool, Ray)
     "tests/test_power_grasp.py",  # with the cradle test of test_pivot_episode.py (the μ = 0.5 planning)
     "tests/test_pivot_episode.py::test_the_chef_at_low_friction_pivots_in_a_cradle_pinch",
     "tests/test_palm_seat.py",
@@ -122,8 +122,8 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 
     items.sort(key=rank)  # stable: the collection order within each rank
     # xdist queues the next unit on each worker before its first ends, and the one queued behind
-    # the first entry (the sweep back-ends, minutes of worker processes) waits for it: make the
-    # third unit in line one quick ungrouped test, so the third entry goes to the other worker.
+    # the first entry (two episodes with their disturbance searches) waits for it: make the third
+    # unit in line one quick ungrouped test, so the third entry goes to the other worker.
     lead = sum(1 for item in items if rank(item) < 2)
     quick = next((k for k, item in enumerate(items) if rank(item) == len(LONGEST_FIRST)
                   and item.get_closest_marker("xdist_group") is None), None)
