@@ -68,7 +68,8 @@ def test_approach_postures_are_found_where_one_jump_from_the_pinch_fails():
         knife=resolve_knife("nakiri"),
         contact=ContactSettings(mu=0.8600184693576347, mu_board=0.033216104057875166, eta=0.031070085185607582),
         knife_yaw_deg=19.95518707548652, knife_offset_m=(-0.008012897335520327, -0.0012590798830402136)))
-    run = run_pivot(scene, PivotSettings())
+    # its window is empty (eta = 0.031): a forced squeeze makes the episode plan the pinch anyway
+    run = run_pivot(scene, PivotSettings(squeeze=1.0))
     assert run.plan is not None, run.reason
     for posture in (run.plan.pregrasp, run.plan.above):
         assert posture.converged

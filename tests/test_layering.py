@@ -17,12 +17,15 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "knifegrip"
-BASE = ("__init__", "errors", "jit", "_kernels", "mujoco_c")
+BASE = ("__init__", "errors", "jit", "_kernels", "mujoco_c", "provenance", "tolerances",
+        "mujoco_warnings", "fork_map")
 """The package's root modules that every layer may use."""
 LAYERS = ("geometry", "world", "mechanics", "planning", "control", "record", "phases", "report")
 """The subpackages, in import order."""
 TOP = ("scenario_sections", "scenario", "episode", "step_recorder", "bench", "progress", "commands", "cli", "sweep")
 """The top level: the scenario, one episode from it, sweeps, the bench, the command line."""
+LEAVES = ("provenance", "tolerances", "mujoco_warnings", "fork_map")
+"""Base modules that import no other part of knifegrip but the package's `__init__` and `errors`."""
 
 
 def _module_name(path: Path) -> str:
@@ -148,3 +151,9 @@ def test_the_record_reads_back_without_the_phases(tmp_path: Path) -> None:
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={
         "PYTHONPATH": str(SRC.parent), "KNIFEGRIP_JIT": "0", "PATH": "/usr/bin:/bin"})
     assert done.returncode == 0, done.stderr
+
+
+@pytest.mark.parametrize("name", LEAVES)
+def test_leaf_base_modules_import_no_layer(name: str) -> None:
+    for target, _, line in _imports(f"knifegrip.{name}"):
+        assert target in ("knifegrip", "knifegrip.errors"), f"{name}.py (line {line}) imports {target}"

@@ -15,6 +15,9 @@ from knifegrip.record.grasp_links import PALM_LINKS
 from knifegrip.scenario import Scenario
 from knifegrip.world.scene import compile_scene
 
+pytestmark = pytest.mark.xdist_group("test_palm_seat")
+"""On one xdist worker: the module's tests share the paring's phase 2."""
+
 
 def _paring(settings: GraspSettings | None = None, stop_after: str = "hold"):
     scenario = Scenario(knife="paring")
