@@ -24,6 +24,8 @@ from knifegrip.world.shadow_hand import FINGER_JOINTS
 
 PIVOT_STEP = np.radians(0.25)
 """Resolution of the ψ sweep [rad]."""
+PSI_RESOLUTION = np.radians(0.005)
+"""Resolution to which ψ and the near-touch angle are found between two steps of the sweep [rad]."""
 PSI_MAX = np.radians(80.0)
 """Largest pivot angle searched [rad]."""
 _DISTANCE_CUTOFF = 0.2  # [m]; larger distances are reported as the cutoff
@@ -131,16 +133,19 @@ class PivotGeometryChecker:
         butt_w = knife_pos + knife_rot @ butt
         if np.cross(axis, butt_w - p1)[2] < 0:  # turn so that the butt rises
             axis = -axis
-        psi, psi_near, stop = np.nan, np.nan, ""
-        for angle in np.arange(PIVOT_STEP, PSI_MAX + 1e-12, PIVOT_STEP):
+        def nearest(angle: float) -> tuple[float, int]:
             pos, rot = _turned(knife_pos, knife_rot, p1, axis, angle)
             self._set(qpos, pos, rot)
-            gaps = [(self._distance(g, self._handle), g) for g in self._obstacles]
-            nearest, geom = min(gaps)
-            if np.isnan(psi_near) and nearest <= PSI_TOLERANCE:
-                psi_near = float(angle)
-            if nearest <= 0.0:
-                psi, stop = float(angle), self.model.geom(geom).name
+            return min((self._distance(g, self._handle), g) for g in self._obstacles)
+
+        psi, psi_near, stop = np.nan, np.nan, ""
+        for angle in np.arange(PIVOT_STEP, PSI_MAX + 1e-12, PIVOT_STEP):
+            gap, geom = nearest(angle)
+            if np.isnan(psi_near) and gap <= PSI_TOLERANCE:
+                psi_near = _crossing(lambda a: nearest(a)[0] - PSI_TOLERANCE, angle - PIVOT_STEP, angle)
+            if gap <= 0.0:
+                psi = _crossing(lambda a: nearest(a)[0], angle - PIVOT_STEP, angle)
+                stop = self.model.geom(nearest(psi)[1]).name
                 break
         reach = {}
         gap, tilt, in_palm = np.nan, np.nan, None
@@ -185,9 +190,23 @@ class PivotGeometryChecker:
         return float(best)
 
 
+def _crossing(gap, clear: float, touching: float) -> float:
+    """The pivot angle in [clear, touching] at which `gap(angle)` reaches 0, by bisection to
+    `PSI_RESOLUTION` (the first angle found touching): ψ is then a continuous function of the
+    pinch's posture, not a step of the sweep's grid."""
+    while touching - clear > PSI_RESOLUTION:
+        mid = 0.5 * (clear + touching)
+        if gap(mid) <= 0.0:
+            touching = mid
+        else:
+            clear = mid
+    return float(touching)
+
+
 def _turned(pos: np.ndarray, rot: np.ndarray, point: np.ndarray, axis: np.ndarray, angle: float) -> tuple[np.ndarray, np.ndarray]:
     turn = Rotation.from_rotvec(axis * angle).as_matrix()
     return point + turn @ (pos - point), turn @ rot
 
 
-__all__ = ["PivotGeometry", "PivotGeometryChecker", "PINCHING_GEOMS", "PALM_GEOMS", "PIVOT_STEP", "PSI_MAX", "PSI_TOLERANCE"]
+__all__ = ["PivotGeometry", "PivotGeometryChecker", "PINCHING_GEOMS", "PALM_GEOMS", "PIVOT_STEP", "PSI_MAX", "PSI_RESOLUTION",
+           "PSI_TOLERANCE"]

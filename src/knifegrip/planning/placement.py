@@ -5,8 +5,10 @@ finger's three independent joints (FFJ1 follows FFJ2) and, per fingertip, the tw
 coordinates (θ, φ) of the contact point on the tip cap. Equations (the paper's ten): each
 fingertip's cap point touches p_i (3 each) with its outward normal along n_i, the handle's
 inward normal there (2 independent each). The remaining freedom is spent, softly, on the
-palm's orientation relative to the knife (the pinch chosen for phase 2) and on a nominal
-finger posture.
+palm's orientation relative to the knife (the pinch chosen for phase 2), on a nominal
+finger posture and on the arm staying near where it starts, which makes the optimum unique: the
+solve runs to convergence, so the posture is a function of the knife's pose, not of how far an
+iteration got.
 
 Solver: `scipy.optimize.least_squares` (trust-region reflective, bounds = joint ranges
 shrunk by a margin) with an exact Jacobian from `mujoco.mj_jac`. The kinematics run on a
@@ -57,6 +59,15 @@ _W_POS = 1000.0  # per metre -> 1 per mm
 _W_NRM = 10.0  # per unit vector error -> ~0.17 per degree
 _W_ORI = 0.5
 _W_POSTURE = 0.05
+_W_ARM = 0.02
+"""Weight of the arm's joints' distance from where they start [1/rad]. The contacts, the palm's
+orientation and the finger posture leave the arm a family of postures that meet them equally
+well; without a preference the solver wandered along it and stopped wherever its budget ran
+out, 0.04 rad apart for inputs a few ulps apart (other CPU kernels). With it the optimum is
+unique: 0.005-0.02 give the same palm orientation to 0.03 deg and the same verdicts on the
+built-in knives from perturbed starts; 0.02 converges in the fewest evaluations."""
+MAX_EVALUATIONS = 3000
+"""Residual evaluations a posture solve may take; it converges (scipy's ftol) well before."""
 
 NOMINAL_FINGERS = np.array([0.0, 0.0, 0.3, 1.0, 0.0, 0.0, -0.5, 0.0, 0.9, 0.9])
 """Nominal wrist, thumb and index posture (an opposed pinch), the start of the search."""
@@ -145,6 +156,8 @@ class PlacementSolver:
         self._palm = self.model.body("rh_palm").id
         self._jac = np.zeros((6, self.model.nv))
         self._posture_jac = _W_POSTURE * np.eye(10)
+        self._arm_start = np.asarray(home_qpos, dtype=float)[self._qadr[:6]].copy()
+        self._arm_jac = _W_ARM * np.eye(6)
 
     def _set(self, x: np.ndarray) -> None:
         self.data.qpos[self._qadr] = x[:16]
@@ -199,13 +212,13 @@ class PlacementSolver:
             return evaluate(x)[1].copy()
 
         sol = least_squares(
-            residual, x0, jac=jacobian, bounds=(self.lower, self.upper), xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=400
+            residual, x0, jac=jacobian, bounds=(self.lower, self.upper), xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=MAX_EVALUATIONS
         )
         return self._placement(sol.x, targets, palm_rotation)
 
     def _residual(self, x, targets, palm_rotation, posture) -> tuple[np.ndarray, np.ndarray]:
         self._set(x)
-        res = np.zeros(12 + 6 + 10)
+        res = np.zeros(12 + 6 + 10 + 6)
         jac = np.zeros((len(res), 20))
         xmat, xpos = self.data.xmat, self.data.xpos
         for k, (finger, (p, n)) in enumerate(zip(("th", "ff"), targets)):
@@ -235,8 +248,10 @@ class PlacementSolver:
             rows = slice(12 + 3 * k, 15 + 3 * k)
             res[rows] = _W_ORI * (rot[:, col] - palm_rotation[:, col])
             jac[rows, :16] = -_W_ORI * _skew(rot[:, col]) @ ang
-        res[18:] = _W_POSTURE * (x[6:16] - posture)
-        jac[18:, 6:16] = self._posture_jac
+        res[18:28] = _W_POSTURE * (x[6:16] - posture)
+        jac[18:28, 6:16] = self._posture_jac
+        res[28:] = _W_ARM * (x[:6] - self._arm_start)
+        jac[28:, :6] = self._arm_jac
         return res, jac
 
     def _placement(self, x, targets, palm_rotation) -> Placement:
