@@ -9,7 +9,7 @@ import pytest
 from knifegrip.control.wiring import wire
 from knifegrip.geometry import resolve_knife
 from knifegrip.mechanics.pinch_strength import STRENGTH_MARGIN, pinch_strength
-from knifegrip.phases.pivot_run import run_pivot
+from knifegrip.phases.pivot_run import PHASES, run_pivot
 from knifegrip.phases.pivot_settings import PivotSettings
 from knifegrip.planning.grasp_plan import PINCH_FAMILIES, placement_qpos
 from knifegrip.planning.pinch_plan import fingertip_points
@@ -52,9 +52,8 @@ def test_at_the_strength_the_binding_motor_is_at_its_margin_and_no_other_beyond(
 
 
 def test_the_cleaver_squeezes_no_harder_than_its_index_can_press(cleaver):
-    # Session 6's case: on the "fingers" pinch the window put the cleaver's squeeze at 11 N and
-    # FFJ2 was clipped on 49 % of the ticks. (On the default "palm" pinch, FFJ2 reaches its limit
-    # on 4 % of them, in the pivot's last 0.1 s and the hold: docs/decisions.md.)
+    # On the "fingers" pinch the window once put the cleaver's squeeze at 11 N, beyond what the
+    # index's FFJ2 motor can press at that posture; the motors' bound keeps it below.
     scene, _ = cleaver
     run = run_pivot(scene, PivotSettings(plan_options=PINCH_FAMILIES["fingers"]))
     m = pivot_metrics(run)
@@ -62,4 +61,8 @@ def test_the_cleaver_squeezes_no_harder_than_its_index_can_press(cleaver):
     assert ok, reason
     assert run.squeeze <= run.extra["strength"].force
     assert m["squeeze_window_N"][1] == run.extra["strength"].force  # the bound that set the window
-    assert m["torque_saturation_fraction"] < 0.01  # was 0.49 at the window's 11 N
+    # from the preload on no motor reaches its limit (at the window's old 11 N FFJ2 was clipped on
+    # 49 % of the ticks); the close's first ticks may, as the fingertips start from rest
+    log = run.log
+    squeezing = log.phase[: log.n] >= PHASES.index("preload")
+    assert not log.saturated[: log.n][squeezing].any()
