@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from starts import perturbed_starts, shifted, start_id
 
 from knifegrip.geometry import resolve_knife
 from knifegrip.phases.pivot_run import PHASES, run_pivot
@@ -220,3 +221,26 @@ def test_the_cradle_fallback_leaves_the_low_friction_chef_refused_when_off():
     run = run_pivot(scene, PivotSettings(cradle_fallback=False))
     assert not run.success and run.reason.startswith("refused before lifting: The creep bound")
     assert run.plan.pinch.edge_angle is None
+
+
+_DEFAULTS = (1.0, 0.05, 0.005, 0.0, (0.0, 0.0))  # mu, mu_board, eta, yaw, offset of `knifegrip run`
+_PASSING = {
+    "chef": (("chef", *_DEFAULTS), PivotSettings(), PivotLimits()),
+    "paring": (("paring", *_DEFAULTS), PivotSettings(), PivotLimits()),
+    "nakiri": (("nakiri", *_DEFAULTS), PivotSettings(), PivotLimits()),
+    "run76": (_GRIPPY_CLEAVERS[0], PivotSettings(), PivotLimits()),
+    "run153": (_GRIPPY_CLEAVERS[1], PivotSettings(), PivotLimits()),
+    "slow_pinch": (_SLOW_PINCH, PivotSettings(), PivotLimits()),
+    "resting_handle": (_RESTING_HANDLE, FINGERS, PivotLimits(tip_slip_m=0.010)),
+}
+"""Every phase-1 case above whose test asserts a pass: its scene, settings and the limits it is judged by."""
+
+
+@pytest.mark.parametrize("start", perturbed_starts(), ids=start_id)
+@pytest.mark.parametrize("case", list(_PASSING))
+def test_every_passing_case_passes_from_perturbed_starts(case, start):
+    (knife, mu, mu_board, eta, yaw, offset), settings, limits = _PASSING[case]
+    yaw, offset = shifted(yaw, offset, start)
+    run = run_pivot(_sweep_scene(knife, mu, mu_board, eta, yaw, offset), settings)
+    ok, reason = judge(run, pivot_metrics(run), limits)
+    assert ok, reason
