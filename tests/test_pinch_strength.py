@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from starts import perturbed_starts, start_id
 
 from knifegrip.control.wiring import wire
 from knifegrip.geometry import resolve_knife
@@ -51,10 +52,12 @@ def test_at_the_strength_the_binding_motor_is_at_its_margin_and_no_other_beyond(
     assert strength.finger == "index" and strength.motor == "rh_FFJ2"
 
 
-def test_the_cleaver_squeezes_no_harder_than_its_index_can_press(cleaver):
+@pytest.mark.parametrize("start", [(0.0, (0.0, 0.0)), *perturbed_starts(2)], ids=start_id)
+def test_the_cleaver_squeezes_no_harder_than_its_index_can_press(start):
     # On the "fingers" pinch the window once put the cleaver's squeeze at 11 N, beyond what the
     # index's FFJ2 motor can press at that posture; the motors' bound keeps it below.
-    scene, _ = cleaver
+    yaw, offset = start
+    scene = compile_scene(SceneConfig(knife=resolve_knife("cleaver"), knife_yaw_deg=yaw, knife_offset_m=offset))
     run = run_pivot(scene, PivotSettings(plan_options=PINCH_FAMILIES["fingers"]))
     m = pivot_metrics(run)
     ok, reason = judge(run, m, PivotLimits())
