@@ -93,7 +93,7 @@ def test_metrics_are_judged_against_pivot_limits(tmp_path) -> None:
     assert v["board_contact_lost_s"] == ("4 ms", f"≤ {1000 * d.contact_loss_s:g} ms", "pass")
     assert "f0_min_N" not in v  # shown, but judged by the length of its zeros, as `judge` does
     assert v["handle_palm_contact"] == ("yes", "yes", "pass")
-    assert v["torque_saturation_fraction"][2] == "reported"  # shown against its limit, not judged
+    assert v["torque_saturation_fraction"][1:] == ("", "information")  # shown, not judged: no limit beside it
     assert len(v) == 7
     # the limits the run was judged with (report["scenario"]["limits"]) win over the defaults
     v = _verdicts(write_html_report(pivot_report(scenario={"limits": {"tip_slip_m": 0.01}}), tmp_path))
@@ -102,8 +102,9 @@ def test_metrics_are_judged_against_pivot_limits(tmp_path) -> None:
     bad["metrics"].update(board_contact_lost_s=0.012, handle_palm_contact=False, torque_saturation_fraction=0.002)
     v = _verdicts(write_html_report(bad, tmp_path))
     assert [v[k][2] for k in ("board_contact_lost_s", "handle_palm_contact")] == ["fail"] * 2
-    # a saturated motor is reported, never a "fail" on a run the judge passed (PivotLimits)
-    assert v["torque_saturation_fraction"] == ("0.2 %", "≤ 0 %", "reported")
+    # a saturated motor is information, never a "fail" (or a bound it seems to miss) on a run the
+    # judge passed (PivotLimits)
+    assert v["torque_saturation_fraction"] == ("0.2 %", "", "information")
 
 
 def test_page_is_self_contained_and_escaped(tmp_path) -> None:
@@ -207,7 +208,7 @@ def test_phase1_page_shows_pass_and_fail_in_chromium(browser, tmp_path) -> None:
     slip = next(r for r in rows if "(tip_slip_max_m)" in r)
     assert slip.endswith("5.7 mm ≤ 5 mm fail")
     assert sum(r.endswith(" pass") for r in rows) == 5
-    assert sum(r.endswith(" reported") for r in rows) == 1  # the motors' saturation, not judged
+    assert sum(r.endswith(" information") for r in rows) == 1  # the motors' saturation, not judged
     plots = browser.execute_script(
         "return Array.from(document.querySelectorAll('.plots img')).filter(i => i.complete && i.naturalWidth > 0).length")
     assert plots == len([p for p in PLOTS if (tmp_path / p).exists()]) >= 3

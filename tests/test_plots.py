@@ -100,3 +100,28 @@ def test_empty_and_one_row_logs(tmp_path: Path, n: int) -> None:
     log.n = n
     paths = plot_timeseries(log.timeseries(), tmp_path)
     assert len(paths) == (0 if n == 0 else len(PLOTS))
+
+
+def test_the_names_of_short_phases_side_by_side_never_overlap():
+    from matplotlib.text import Annotation
+
+    from knifegrip.report.plots import contact_forces
+
+    names = ("settle", "approach", "descend", "close", "preload", "pivot", "hold", "wrap", "cage", "tighten", "lift",
+             "present", "hold_present")
+    lengths = (150, 1000, 500, 300, 200, 1900, 150, 1800, 900, 500, 2100, 5000, 1000)  # ticks, as an episode's
+    n = sum(lengths)
+    log = EpisodeLog(n, phase_names=names)
+    log.t[:] = np.arange(n) * DT
+    log.phase[:] = np.repeat(np.arange(len(names)), lengths)
+    log.f0[:] = 1.0
+    log.thumb_normal[:] = 3.0
+    for i in range(n):
+        log.commit(i)
+    fig = contact_forces(log.timeseries())
+    renderer = fig.canvas.get_renderer()
+    boxes = [a.get_window_extent(renderer) for a in fig.findobj(Annotation)]
+    assert len(boxes) >= 10  # most phases named (one that fits no row keeps its band unnamed)
+    for k, a in enumerate(boxes):
+        for b in boxes[k + 1:]:
+            assert not a.overlaps(b)

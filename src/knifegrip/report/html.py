@@ -72,8 +72,9 @@ def _metric_rows(report: dict) -> list[dict[str, Any]]:
         value = metrics[th.key]
         text = th.op in ("is", "==") or value is None
         shown = _text(value) if text else f"{_number(value * th.scale)} {th.unit}".rstrip()
-        rows.append({"label": th.label, "key": th.key, "value": shown, "limit": th.limit_text(),
-                     "verdict": ("pass" if th.passes(value) else "fail") if th.judged else "reported"})
+        # a metric the judge does not check is information: no limit beside it, no verdict to misread
+        rows.append({"label": th.label, "key": th.key, "value": shown, "limit": th.limit_text() if th.judged else "",
+                     "verdict": ("pass" if th.passes(value) else "fail") if th.judged else "information"})
         checked.add(th.key)
     checked.add("disturbance_limits")
     for key, value in metrics.items():

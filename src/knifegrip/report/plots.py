@@ -36,8 +36,15 @@ def _time(ts: TimeSeries) -> tuple[NDArray[np.float64], str]:
     return np.arange(ts.n, dtype=float), "tick"
 
 
-def _shade_phases(ax: Axes, ts: TimeSeries, x: NDArray[np.float64], *, label: bool) -> None:
-    """Shade each phase run on `ax`, and name it at the top when `label`."""
+LABEL_ROWS = 3
+"""Rows of phase names above a plot: a name that fits in none of them is left out (its band stays)."""
+_CHAR_WIDTH = 0.62
+"""A character's width over the font size (a sans-serif font's average) [-]."""
+
+
+def _shade_phases(ax: Axes, ts: TimeSeries, x: NDArray[np.float64], *, label: bool, fontsize: float = 8.0) -> None:
+    """Shade each phase run on `ax`, and name it at the top when `label` (`_label_phases`)."""
+    bands = []
     for name, start, stop in ts.phase_segments():
         # A band runs to the first sample of the next phase so adjacent bands meet.
         x0, x1 = x[start], x[min(stop, ts.n - 1)]
@@ -45,9 +52,27 @@ def _shade_phases(ax: Axes, ts: TimeSeries, x: NDArray[np.float64], *, label: bo
             continue
         colour = _BAND_COLOURS[ts.phase_names.index(name) % len(_BAND_COLOURS)]
         ax.axvspan(x0, x1, color=colour, zorder=0, linewidth=0)
-        if label:
-            ax.text((x0 + x1) / 2, 1.01, name, transform=ax.get_xaxis_transform(),
-                    ha="center", va="bottom", fontsize=8, clip_on=False)
+        bands.append((name, float(x0), float(x1)))
+    if label:
+        _label_phases(ax, bands, fontsize)
+
+
+def _label_phases(ax: Axes, bands: list[tuple[str, float, float]], fontsize: float) -> None:
+    """Name each band (name, x0, x1) above `ax`, centred on it, in the lowest of `LABEL_ROWS`
+    rows where it overlaps no other name; short phases side by side no longer run together."""
+    lo, hi = ax.get_xlim()
+    width_pt = ax.get_position().width * ax.figure.get_figwidth() * 72.0
+    per_pt = (hi - lo) / width_pt if width_pt > 0 else 0.0
+    rows: list[list[tuple[float, float]]] = [[] for _ in range(LABEL_ROWS)]
+    for name, x0, x1 in bands:
+        centre, half = 0.5 * (x0 + x1), 0.5 * (len(name) + 1) * _CHAR_WIDTH * fontsize * per_pt
+        for row, taken in enumerate(rows):
+            if all(centre + half <= a or centre - half >= b for a, b in taken):
+                taken.append((centre - half, centre + half))
+                ax.annotate(name, (centre, 1.0), xycoords=("data", "axes fraction"), ha="center", va="bottom",
+                            xytext=(0.0, 2.0 + row * (fontsize + 2.0)), textcoords="offset points",
+                            fontsize=fontsize, annotation_clip=False)
+                break
 
 
 def _norm(ts: TimeSeries, name: str) -> NDArray[np.float64] | None:
@@ -77,6 +102,8 @@ def _figure(
     # triple the drawing time, and the figures all have the same simple layout.
     fig.subplots_adjust(left=0.09, right=0.77, bottom=0.1, top=0.86, hspace=0.12)
     axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
+    if np.isfinite(x).any():
+        axes[0].set_xlim(float(np.nanmin(x)), float(np.nanmax(x)))  # before the names are placed
     for row, (ax, (ylabel, lines)) in enumerate(zip(axes, panels)):
         _shade_phases(ax, ts, x, label=row == 0)
         for label, y, style in lines:
@@ -197,10 +224,8 @@ def contact_timeline(ts: TimeSeries) -> Figure | None:
     FigureCanvasAgg(fig)
     fig.subplots_adjust(left=0.2, right=0.97, bottom=0.12, top=0.76)
     ax = fig.subplots()
-    _shade_phases(ax, ts, x, label=False)
-    for name, start, stop in ts.phase_segments():  # many short phases: slanted names
-        ax.text(x[start], 1.01, name, transform=ax.get_xaxis_transform(), rotation=45,
-                ha="left", va="bottom", fontsize=7, clip_on=False)
+    ax.set_xlim(float(np.nanmin(x)), float(np.nanmax(x)) + dt)
+    _shade_phases(ax, ts, x, label=True, fontsize=7.0)
     for row, (name, lane) in enumerate(lanes):
         spans = [(x[a], x[b - 1] - x[a] + dt) for a, b in _runs(lane)]
         ax.broken_barh(spans, (row - 0.35, 0.7), color=f"C{row % 10}")

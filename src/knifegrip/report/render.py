@@ -33,22 +33,30 @@ FORCE_SCALE = 0.03
 """Force arrow length per newton, relative to the model's mean body size over its mean mass."""
 STILL_SAMPLES = 4
 """Multisamples of a still picture (antialiased edges)."""
+LONGEST_ARROW = 0.06
+"""Length of the longest contact-force arrow in the final picture [m]: the forces are drawn to
+the scale at which the largest one of that state is this long (a 20 N squeeze drawn at the
+video's scale reached from the picture's top edge to the board)."""
+FRAME_MARGIN = 1.5
+"""The final picture's camera stands this many times the hand-and-knife extent away [-]."""
 
 
 class RenderError(InputError):
     """Offscreen rendering is impossible here, or a camera does not exist."""
 
 
-def picture_model(model: mujoco.MjModel, *, samples: int = STILL_SAMPLES) -> mujoco.MjModel:
+def picture_model(model: mujoco.MjModel, *, samples: int = STILL_SAMPLES,
+                  force_scale: float | None = None) -> mujoco.MjModel:
     """A copy of `model` with the visual settings of the pictures (same sizes, same bodies),
-    with `samples` multisamples per pixel."""
+    with `samples` multisamples per pixel; `force_scale`: MuJoCo's `vis.map.force` (arrow length
+    = force × it / the model's mean mass), None for `FORCE_SCALE`."""
     pic = copy.copy(model)
     pic.vis.quality.shadowsize = SHADOW_SIZE
     pic.vis.quality.offsamples = samples
     pic.vis.scale.contactwidth = CONTACT_WIDTH
     pic.vis.scale.contactheight = CONTACT_HEIGHT
     pic.vis.scale.forcewidth = FORCE_WIDTH
-    pic.vis.map.force = FORCE_SCALE
+    pic.vis.map.force = FORCE_SCALE if force_scale is None else force_scale
     # One shadow-casting light: every further one costs another full shadow pass per frame
     # (in software GL it doubles the frame time) and its soft second shadow adds nothing.
     casting = np.flatnonzero(pic.light_castshadow)
@@ -77,8 +85,8 @@ def check_camera(model: mujoco.MjModel, camera: str) -> None:
 
 
 def offscreen(model: mujoco.MjModel, *, width: int = WIDTH, height: int = HEIGHT,
-              samples: int = STILL_SAMPLES) -> mujoco.Renderer:
-    """A renderer of `width` x `height` px on `picture_model(model, samples=samples)`.
+              samples: int = STILL_SAMPLES, force_scale: float | None = None) -> mujoco.Renderer:
+    """A renderer of `width` x `height` px on `picture_model(model, samples=, force_scale=)`.
 
     Raises:
         RenderError: no offscreen GL context can be made (the message says which backend failed).
@@ -91,12 +99,14 @@ def offscreen(model: mujoco.MjModel, *, width: int = WIDTH, height: int = HEIGHT
     except Exception as err:  # noqa: BLE001 (any driver failure)
         raise RenderError(f"cannot render offscreen with MUJOCO_GL={backend} ({one_line(err)}); {NO_RENDERING_HINT}.") from None
     try:
-        return mujoco.Renderer(picture_model(model, samples=samples), height=height, width=width)
+        return mujoco.Renderer(picture_model(model, samples=samples, force_scale=force_scale), height=height,
+                               width=width)
     except Exception as err:  # noqa: BLE001
         raise RenderError(f"cannot render offscreen with MUJOCO_GL={backend} ({one_line(err)}); {NO_RENDERING_HINT}.") from None
 
 
-def draw(renderer: mujoco.Renderer, data: mujoco.MjData, camera: str, option: mujoco.MjvOption) -> NDArray[np.uint8]:
+def draw(renderer: mujoco.Renderer, data: mujoco.MjData, camera: str | mujoco.MjvCamera,
+         option: mujoco.MjvOption) -> NDArray[np.uint8]:
     """One RGB frame (height x width x 3) of `data` seen from `camera`; reads `data` only."""
     renderer.update_scene(data, camera=camera, scene_option=option)
     return renderer.render()
@@ -116,14 +126,52 @@ def render_final_grasp(model: mujoco.MjModel, data: mujoco.MjData, path: Path, c
     check_camera(model, camera)
     state = copy.copy(data)
     mujoco.mj_forward(model, state)
-    renderer = offscreen(model)
+    renderer = offscreen(model, force_scale=_arrow_scale(model, state))
     try:
-        frame = draw(renderer, state, camera, contact_option())
+        frame = draw(renderer, state, framing(model, state, camera), contact_option())
     finally:
         renderer.close()
     path = Path(path)
     Image.fromarray(frame).save(path)
     return path
+
+
+def framing(model: mujoco.MjModel, data: mujoco.MjData, camera: str) -> mujoco.MjvCamera:
+    """A free camera that looks from the direction of the scene's `camera` at the knife and the
+    hand, far enough (`FRAME_MARGIN`) for both to be in the picture wherever the episode left
+    them (the scene's cameras are fixed, and the hand ends phase 2 far above where it pinched)."""
+    cam = model.camera(camera).id
+    view = -data.cam_xmat[cam].reshape(3, 3)[:, 2]  # a camera looks along its -z
+    knife = model.body("knife").id
+    palm = model.body("rh_palm").id
+    hand = [b for b in range(model.nbody) if _descends(model, b, palm)]  # the palm and the fingers
+    points = [data.xipos[knife], *(data.xpos[b] for b in hand)]
+    points += [data.geom_xpos[g] for g in range(model.ngeom) if model.geom_bodyid[g] == knife]
+    points = np.array(points)
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    extent = float(np.max(np.linalg.norm(points - centre, axis=1)))
+    free = mujoco.MjvCamera()
+    free.type = mujoco.mjtCamera.mjCAMERA_FREE
+    free.lookat[:] = centre
+    free.distance = FRAME_MARGIN * 2.0 * max(extent, 0.1) / np.tan(np.radians(model.cam_fovy[cam]) / 2.0) / 2.0
+    free.azimuth = float(np.degrees(np.arctan2(view[1], view[0])))
+    free.elevation = float(np.degrees(np.arcsin(np.clip(view[2], -1.0, 1.0))))
+    return free
+
+
+def _descends(model: mujoco.MjModel, body: int, root: int) -> bool:
+    while body > root:
+        body = int(model.body_parentid[body])
+    return body == root
+
+
+def _arrow_scale(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+    """`vis.map.force` at which the largest contact force of `data` is drawn `LONGEST_ARROW` long."""
+    wrench, largest = np.zeros(6), 0.0
+    for i in range(data.ncon):
+        mujoco.mj_contactForce(model, data, i, wrench)
+        largest = max(largest, float(np.linalg.norm(wrench[:3])))
+    return FORCE_SCALE if largest <= 0.0 else LONGEST_ARROW * float(model.stat.meanmass) / largest
 
 
 __all__ = [
@@ -133,6 +181,7 @@ __all__ = [
     "check_camera",
     "contact_option",
     "draw",
+    "framing",
     "offscreen",
     "picture_model",
     "render_final_grasp",
