@@ -39,7 +39,7 @@ from knifegrip.provenance import fingerprint_id, platform_fingerprint
 from knifegrip.record.episode_log import EpisodeLog
 from knifegrip.report.grasp_report import judge_grasp
 from knifegrip.report.knife_summary import knife_summary
-from knifegrip.report.outputs import RunOutputs
+from knifegrip.report.outputs import RunOutputs, finish_plots, start_plots
 from knifegrip.scenario import Scenario, scenario_to_toml
 from knifegrip.world.scene import Scene, compile_scene
 
@@ -94,14 +94,15 @@ def run_scenario(scenario: Scenario, out: Path | None = None, *, observer: TickO
         if out is not None:
             out = Path(out)
             out.mkdir(parents=True, exist_ok=True)
+            plots = None
             if log is not None:
                 log.save(out / "timeseries.npz", meta=meta)
                 report["outputs"].append("timeseries.npz")
-                if scenario.outputs.plots:
-                    from knifegrip.report.plots import plot_timeseries  # noqa: PLC0415 (matplotlib is slow to import)
-
-                    report["outputs"] += [p.name for p in plot_timeseries(log.timeseries(meta=meta), out)]
+                if scenario.outputs.plots:  # drawn in a process of their own, beside the final picture
+                    plots = start_plots(out)
             outputs.finish(report)
+            if plots is not None:
+                report["outputs"] += finish_plots(plots)
         report = json.loads(json.dumps(report, default=_json_default))
         if out is not None:
             (out / "report.json").write_text(json.dumps(report, indent=2))

@@ -19,6 +19,7 @@ With `out_dir=None` (sweeps) nothing is rendered or written; only a viewer asked
 from __future__ import annotations
 
 import json
+import subprocess
 import sys
 from pathlib import Path
 from types import TracebackType
@@ -26,8 +27,9 @@ from typing import Protocol
 
 import mujoco
 
-from knifegrip.errors import InputError
+from knifegrip.errors import InputError, KnifegripError
 from knifegrip.phases.machine import TickObserver
+from knifegrip.report import offload
 from knifegrip.phases.observers import fan_out
 from knifegrip.record.episode_log import EpisodeLog, load_timeseries
 from knifegrip.report.html import FINAL_GRASP_PNG, REPORT_HTML, VIDEO_MP4, write_html_report
@@ -146,6 +148,28 @@ class RunOutputs:
         self.close(wait=exc_type is None)
 
 
+PLOTS_TIMEOUT_S = 600.0
+"""Longest the plots' process may take [s]."""
+
+
+def start_plots(out_dir: Path) -> subprocess.Popen:
+    """Draw the plots of DIR/timeseries.npz in a process of their own (`knifegrip.report.offload`:
+    matplotlib's ~80 MB never join the episode's process), while the caller goes on."""
+    return offload.start("knifegrip.report.plots", str(out_dir))
+
+
+def finish_plots(child: subprocess.Popen) -> list[str]:
+    """The names of the plots `start_plots` wrote, once it has.
+
+    Raises:
+        KnifegripError: the plots could not be drawn (the message says why).
+    """
+    out, failure = offload.finish(child, timeout=PLOTS_TIMEOUT_S)
+    if failure is not None:
+        raise KnifegripError(f"the plots could not be drawn: {failure}")
+    return out.decode().split()
+
+
 def regenerate(out_dir: Path) -> list[Path]:
     """`knifegrip plot DIR`: rewrite the plots from DIR/timeseries.npz and DIR/report.html.
 
@@ -168,4 +192,4 @@ def regenerate(out_dir: Path) -> list[Path]:
     return [*plot_timeseries(ts, out_dir), write_html_report(report, out_dir)]
 
 
-__all__ = ["OutputOptions", "RunOutputs", "regenerate"]
+__all__ = ["OutputOptions", "RunOutputs", "finish_plots", "regenerate", "start_plots"]

@@ -272,3 +272,16 @@ def plot_timeseries(ts: TimeSeries, out_dir: Path) -> list[Path]:
         fig.savefig(path, dpi=DPI)
         written.append(path)
     return written
+
+
+if __name__ == "__main__":  # `knifegrip.report.outputs.start_plots`'s process (report/offload.py)
+    from knifegrip import errors
+    from knifegrip.record.episode_log import load_timeseries
+    from knifegrip.report import offload
+
+    directory = Path(offload.job())
+    try:
+        names = [p.name for p in plot_timeseries(load_timeseries(directory / "timeseries.npz"), directory)]
+    except errors.KnifegripError as err:
+        offload.fail(str(err))
+    print("\n".join(names))

@@ -10,14 +10,18 @@ from __future__ import annotations
 import copy
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from knifegrip.errors import InputError
+from knifegrip.report import offload
 from knifegrip.report.gl import NO_RENDERING_HINT, one_line
-from knifegrip.world.scene import Camera
+
+if TYPE_CHECKING:
+    from knifegrip.world.scene import Camera
 
 DEFAULT_CAMERA: Camera = "hand"
 """The scene's camera that frames the hand and the knife from the pinch to the end of the pivot."""
@@ -37,6 +41,8 @@ LONGEST_ARROW = 0.06
 """Length of the longest contact-force arrow in the final picture [m]: the forces are drawn to
 the scale at which the largest one of that state is this long (a 20 N squeeze drawn at the
 video's scale reached from the picture's top edge to the board)."""
+RENDER_TIMEOUT_S = 300.0
+"""Longest the final picture's process may take [s] (a hung driver counts as no picture)."""
 FRAME_MARGIN = 1.5
 """The final picture's camera stands this many times the hand-and-knife extent away [-]."""
 
@@ -115,25 +121,42 @@ def draw(renderer: mujoco.Renderer, data: mujoco.MjData, camera: str | mujoco.Mj
 def render_final_grasp(model: mujoco.MjModel, data: mujoco.MjData, path: Path, camera: str = DEFAULT_CAMERA) -> Path:
     """Write a PNG of the state in `data` (contacts and forces drawn) to `path`.
 
-    Kinematics and contacts are recomputed on a copy of `data`, so the picture shows exactly
-    the state in `qpos` and `data` is left as it was.
+    The picture is drawn in a process of its own (`knifegrip.report.offload`): a software GL
+    context and its renderer take ~150-200 MB, which then never add to the episode's process. The state is passed as MuJoCo's integration state, kinematics and
+    contacts recomputed there, so the picture shows exactly that state and `data` is untouched.
 
     Raises:
         RenderError: rendering is impossible here, or `camera` does not exist.
     """
+    check_camera(model, camera)
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    state = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, state, spec)
+    _, failure = offload.finish(offload.start(__name__, (model, state, str(path), camera)), timeout=RENDER_TIMEOUT_S)
+    if failure is not None:
+        raise RenderError(failure if failure.startswith("cannot render") else
+                          f"cannot render offscreen ({failure}); {NO_RENDERING_HINT}.")
+    return Path(path)
+
+
+def render_state(model: mujoco.MjModel, state: np.ndarray, path: str, camera: str) -> None:
+    """Draw the integration state `state` of `model` seen from `camera` into the PNG `path`
+    (`render_final_grasp`'s work, run in its own process by ``python -m knifegrip.report.render``).
+
+    Raises:
+        RenderError: rendering is impossible here.
+    """
     from PIL import Image  # noqa: PLC0415
 
-    check_camera(model, camera)
-    state = copy.copy(data)
-    mujoco.mj_forward(model, state)
-    renderer = offscreen(model, force_scale=_arrow_scale(model, state))
+    data = mujoco.MjData(model)
+    mujoco.mj_setState(model, data, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+    mujoco.mj_forward(model, data)
+    renderer = offscreen(model, force_scale=_arrow_scale(model, data))
     try:
-        frame = draw(renderer, state, framing(model, state, camera), contact_option())
+        frame = draw(renderer, data, framing(model, data, camera), contact_option())
     finally:
         renderer.close()
-    path = Path(path)
     Image.fromarray(frame).save(path)
-    return path
 
 
 def framing(model: mujoco.MjModel, data: mujoco.MjData, camera: str) -> mujoco.MjvCamera:
@@ -185,4 +208,12 @@ __all__ = [
     "offscreen",
     "picture_model",
     "render_final_grasp",
+    "render_state",
 ]
+
+
+if __name__ == "__main__":  # `render_final_grasp`'s process (report/offload.py)
+    try:
+        render_state(*offload.job())
+    except RenderError as err:
+        offload.fail(str(err))
