@@ -156,6 +156,11 @@ class GraspEpisode:
         self.reading = reading
         return reading
 
+    @property
+    def t(self) -> float:
+        """The time of the last reading [s] (the controllers' clock)."""
+        return self.reading.time
+
     def palm_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """The palm's position [m] and orientation in the robot model (copies)."""
         return self.robot.body_pose(self.palm_id)

@@ -52,7 +52,7 @@ class GraspPhase(Phase):
         return ep.palm_target
 
     def control(self, ep: GraspEpisode) -> None:
-        ep.command(self.name, self.target(ep, float(ep.data.time)))
+        ep.command(self.name, self.target(ep, ep.t))
 
 
 class OnBoardPhase(GraspPhase):
@@ -85,12 +85,12 @@ class Wrap(OnBoardPhase):
     def done(self, ep: GraspEpisode) -> str | None:
         s, closer = self.s, self.closer
         if s.wrap_squeeze is not None:
-            a = min((ep.data.time - self.start) / s.wrap_squeeze_ramp, 1.0)
+            a = min((ep.t - self.start) / s.wrap_squeeze_ramp, 1.0)
             ep.cmd_palm["force"] = self.f_pivot + a * (s.wrap_squeeze - self.f_pivot)
         ep.set_refs(closer.update(ep.reading))
         if closer.done and self.settle_until is None:
-            self.settle_until = ep.data.time + s.dwell
-        if self.settle_until is not None and ep.data.time >= self.settle_until - 1e-9:
+            self.settle_until = ep.t + s.dwell
+        if self.settle_until is not None and ep.t >= self.settle_until - 1e-9:
             return "; ".join(f"{f}: {'/'.join(r)}" for f, r in closer.stop_reason.items())
         return None
 
@@ -120,7 +120,7 @@ class Cage(OnBoardPhase):
         return self.move(t)
 
     def done(self, ep: GraspEpisode) -> str | None:
-        if ep.data.time < self.move.end_time + self.s.dwell - 1e-9:
+        if ep.t < self.move.end_time + self.s.dwell - 1e-9:
             return None
         xi = ep.xi()
         ep.notes.cage["xi_end_deg"] = float(np.degrees(xi))
@@ -176,7 +176,7 @@ class Tighten(OnBoardPhase):
 
     def done(self, ep: GraspEpisode) -> str | None:
         s, press = self.s, self.press
-        a = min((ep.data.time - self.start) / s.tighten, 1.0)
+        a = min((ep.t - self.start) / s.tighten, 1.0)
         ep.cmd_palm["force"] = self.f_start + a * (self.lift_squeeze - self.f_start)
         ep.set_refs({c: press.ref0[c] + a * press.extra for c in press.touched})
         wrap = f"fingers 3-5 opened {s.wrap_open:g} rad" if s.wrap_open > 0.0 else f"wrap {press.on_board_torque:g} N m"
@@ -207,11 +207,11 @@ class Lift(InPalmPhase):
     def done(self, ep: GraspEpisode) -> str | None:
         s, press = self.s, self.press
         if s.pushback_fade_lift:
-            ep.pushback_fade = max(1.0 - (ep.data.time - self.start) / s.lift_duration, 0.0)
+            ep.pushback_fade = max(1.0 - (ep.t - self.start) / s.lift_duration, 0.0)
         if press.extra_lift != press.extra:  # the wrap presses harder once the knife leaves the board
-            a = min((ep.data.time - self.start) / s.lift_duration, 1.0)
+            a = min((ep.t - self.start) / s.lift_duration, 1.0)
             ep.set_refs({c: press.ref0[c] + press.extra + a * (press.extra_lift - press.extra) for c in press.touched})
-        if ep.data.time < self.move.end_time + s.dwell - 1e-9:
+        if ep.t < self.move.end_time + s.dwell - 1e-9:
             return None
         gap = ep.board_gap()
         return f"lowest knife point {1000 * gap:.0f} mm above the board" if gap >= s.min_clearance else None
@@ -243,7 +243,7 @@ class Present(InPalmPhase):
         return self.move(t)
 
     def done(self, ep: GraspEpisode) -> str | None:
-        if ep.data.time < self.move.end_time + self.s.dwell - 1e-9:
+        if ep.t < self.move.end_time + self.s.dwell - 1e-9:
             return None
         err = pose_error_deg(ep.reading.knife_rot)
         ep.notes.present_error = err
@@ -271,7 +271,7 @@ class HoldPresent(InPalmPhase):
         ep.stiffen(self.press.touched, self.s.hold_stiffness)
 
     def done(self, ep: GraspEpisode) -> str | None:
-        return "held" if ep.data.time >= self.start + self.s.hold - 1e-9 else None
+        return "held" if ep.t >= self.start + self.s.hold - 1e-9 else None
 
 
 def lift_squeeze(ep: GraspEpisode, s: GraspSettings) -> float:

@@ -101,7 +101,7 @@ def run_power_grasp(scene: Scene, pivot: PivotRun, settings: GraspSettings = Gra
                 ep.notes.grasp_route = "paper: release, reorient about p5, enclose"
         if grasp_type != "power":
             ep.restore(snap)
-            ep.phases[-1].reason += f"; restored the caged state at t = {ep.data.time:.3f} s, fallback: pinch and wrap kept"
+            ep.phases[-1].reason += f"; restored the caged state at t = {ep.t:.3f} s, fallback: pinch and wrap kept"
 
     if s.wrap_open > 0.0:
         grasp_type = "fallback pinch"

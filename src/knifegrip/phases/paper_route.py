@@ -120,19 +120,19 @@ class Release(GraspPhase):
 
     def done(self, ep: GraspEpisode) -> str | None:
         s, cols, q0 = self.s, self.cols, self.q0
-        a = min((ep.data.time - self.start) / s.release_duration, 1.0)
+        a = min((ep.t - self.start) / s.release_duration, 1.0)
         ep.joint_ref[cols] = q0[cols] + a * (self.q_open[cols] - q0[cols])
         moved_m, turned_deg = ep.drift_in_palm(*self.palm_ref)
         self.worst[0], self.worst[1] = max(self.worst[0], moved_m), max(self.worst[1], turned_deg)
         moved, turned = ep.moved_from(self.board)
         self.still[0], self.still[1] = max(self.still[0], moved), max(self.still[1], turned)
-        if ep.data.time >= self.t_judge and ep.reading.tactile_normal_force.sum() > 0.0:
+        if ep.t >= self.t_judge and ep.reading.tactile_normal_force.sum() > 0.0:
             return "thumb and index released, the knife stayed in the hand"
         return None
 
     def check(self, ep: GraspEpisode) -> str:
         s, still_, worst = self.s, self.still, self.worst
-        if ep.data.time >= self.t_judge and ep.reading.tactile_normal_force.sum() <= 0.0:
+        if ep.t >= self.t_judge and ep.reading.tactile_normal_force.sum() <= 0.0:
             return f"{FAILED}: with thumb and index open no hand link touches the knife"
         if s.release_still_m is not None and (still_[0] > s.release_still_m or still_[1] > s.release_still_deg):
             return (f"{FAILED}: with thumb and index opening the knife moved "
@@ -179,7 +179,7 @@ class Reorient(StillPhase):
     def done(self, ep: GraspEpisode) -> str | None:
         if self.hold is not None:
             self.hold.correct(ep.joint_ref)
-        if ep.data.time >= self.move.end_time + self.s.dwell - 1e-9:
+        if ep.t >= self.move.end_time + self.s.dwell - 1e-9:
             return f"palm turned {self.turn_deg:.1f}° about p5"
         return None
 

@@ -44,12 +44,12 @@ class Settle(Phase):
     def advance(self, ep: PivotEpisode) -> object | None:
         if ep.t < ep.timing.settle - 1e-9:
             return None
-        reading, data = ep.reading, ep.data
+        reading = ep.reading
         # K0 from vision; plan the pinch, the squeeze and the path before anything moves.
         k_pos, k_rot = reading.knife_pos.copy(), reading.knife_rot.copy()
         try:
             planned = plan_pinch(ep.scene, ep.wiring.actuators, ep.params, ep.settings.pinch_plan(), k_pos, k_rot,
-                                 data.qpos.copy(), reading.arm_q.copy())
+                                 ep.robot.data.qpos.copy(), reading.arm_q.copy())
         except (GraspPlanError, SqueezeRefusal) as exc:
             # No pinch realises the strategy on this knife and hand, or none leaves a squeeze
             # window: a verdict on the strategy, made before anything moves.

@@ -136,8 +136,8 @@ class PalmSeat(OnBoardPhase):
             elif self.travel >= s.seat_travel - 1e-12:
                 self.why = "full travel, no palm touch"
             if self.why:
-                self.stop = float(ep.data.time)
-        if self.stop is not None and ep.data.time >= self.stop + s.seat_dwell - 1e-9:
+                self.stop = ep.t
+        if self.stop is not None and ep.t >= self.stop + s.seat_dwell - 1e-9:
             return f"palm moved {1000 * self.travel:.1f} mm toward the handle: {self.why}"
         return None
 
@@ -166,9 +166,9 @@ class Rewrap(OnBoardPhase):
         refs = closer.update(ep.reading)
         ep.set_refs(refs)
         if closer.done and self.done_at is None:
-            self.done_at = float(ep.data.time)
+            self.done_at = ep.t
             self.stops.update({c: v for c, v in refs.items() if ep.reading.hand_q[c] > ENGAGED_RAD})
-        if self.done_at is not None and ep.data.time >= self.done_at + self.s.seat_dwell - 1e-9:
+        if self.done_at is not None and ep.t >= self.done_at + self.s.seat_dwell - 1e-9:
             return "; ".join(f"{f}: {'/'.join(r)}" for f, r in closer.stop_reason.items())
         return None
 
