@@ -32,6 +32,7 @@ from knifegrip.errors import ParameterError
 Cone = Literal["elliptic", "pyramidal"]
 Solver = Literal["newton", "cg", "pgs"]
 Integrator = Literal["euler", "implicitfast", "implicit", "rk4"]
+Jacobian = Literal["dense", "sparse", "auto"]
 
 HAND_PRIORITY = 0
 """Priority of the Shadow Hand geoms (the model's own value)."""
@@ -60,6 +61,11 @@ _INTEGRATORS: dict[str, mujoco.mjtIntegrator] = {
     "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
     "rk4": mujoco.mjtIntegrator.mjINT_RK4,
 }
+_JACOBIANS: dict[str, mujoco.mjtJacobian] = {
+    "dense": mujoco.mjtJacobian.mjJAC_DENSE,
+    "sparse": mujoco.mjtJacobian.mjJAC_SPARSE,
+    "auto": mujoco.mjtJacobian.mjJAC_AUTO,
+}
 
 
 @dataclass(frozen=True)
@@ -78,6 +84,12 @@ class ContactSettings:
         solver: Constraint solver.
         iterations: Maximum main-solver iterations.
         tolerance: Main-solver tolerance [-].
+        ls_iterations: Maximum line-search iterations per solver iteration.
+        ls_tolerance: Line-search tolerance, relative to ``tolerance`` [-].
+        warmstart: Start the solver from the previous step's accelerations.
+        jacobian: Constraint Jacobian storage ("auto": dense below 60 dofs, as MuJoCo).
+        multiccd: Several contact points per convex pair (capsule/box/mesh against a mesh);
+            off: one point per pair.
         integrator: Time integrator.
         timestep: Physics step [s]; the paper's 2 ms.
 
@@ -109,6 +121,12 @@ class ContactSettings:
     iterations: int = 50
     # MuJoCo default; 1e-10 and 1e-14 changed no measured ratio.
     tolerance: float = 1e-8
+    # MuJoCo's defaults.
+    ls_iterations: int = 50
+    ls_tolerance: float = 0.01
+    warmstart: bool = True
+    jacobian: Jacobian = "auto"
+    multiccd: bool = True
     # Joint damping and servo gains are implicit, so stiff finger servos stay stable at 2 ms.
     integrator: Integrator = "implicitfast"
     # The paper's step (footnote 6), also the 2 ms control period.
@@ -131,6 +149,11 @@ class ContactSettings:
         _check_int("noslip_iterations", self.noslip_iterations, 0, 1000)
         _check_int("iterations", self.iterations, 1, 10000)
         _check_range("tolerance", self.tolerance, 0.0, 1e-2)
+        _check_int("ls_iterations", self.ls_iterations, 1, 1000)
+        _check_range("ls_tolerance", self.ls_tolerance, 0.0, 1.0, low_open=True)
+        _check_bool("warmstart", self.warmstart)
+        _check_choice("jacobian", self.jacobian, _JACOBIANS)
+        _check_bool("multiccd", self.multiccd)
 
 
 def apply_physics_options(spec: mujoco.MjSpec, settings: ContactSettings) -> None:
@@ -143,7 +166,14 @@ def apply_physics_options(spec: mujoco.MjSpec, settings: ContactSettings) -> Non
     option.solver = _SOLVERS[settings.solver]
     option.iterations = settings.iterations
     option.tolerance = settings.tolerance
+    option.ls_iterations = settings.ls_iterations
+    option.ls_tolerance = settings.ls_tolerance
+    option.jacobian = _JACOBIANS[settings.jacobian]
     option.integrator = _INTEGRATORS[settings.integrator]
+    flags = {mujoco.mjtDisableBit.mjDSBL_WARMSTART: not settings.warmstart,
+             mujoco.mjtDisableBit.mjDSBL_MULTICCD: not settings.multiccd}
+    for bit, disabled in flags.items():
+        option.disableflags = (option.disableflags | int(bit)) if disabled else (option.disableflags & ~int(bit))
 
 
 def configure_knife_geom(geom: mujoco.MjsGeom, settings: ContactSettings) -> None:
@@ -280,6 +310,11 @@ def _check_range(
 def _check_int(name: str, value: int, low: int, high: int) -> None:
     if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
         raise ParameterError(f"{name} must be an integer in [{low}, {high}], got {value!r}.")
+
+
+def _check_bool(name: str, value: bool) -> None:
+    if not isinstance(value, bool):
+        raise ParameterError(f"{name} must be True or False, got {value!r}.")
 
 
 def _check_choice(name: str, value: str, choices: dict[str, object]) -> None:

@@ -356,8 +356,8 @@ def _load_gym_hand() -> tuple[mujoco.MjSpec, list[tuple[str, str]]]:
 def _adopt_globals(child: mujoco.MjSpec, parent: mujoco.MjSpec) -> None:
     """Copy the parent's <option>/<size> into the child: the scene's win and attaching the
     child reports no "Attach conflict" (gym: iterations 20, njmax 500, nuser_* …)."""
-    for name in ("timestep", "iterations", "ls_iterations", "noslip_iterations", "tolerance",
-                 "impratio", "cone", "solver", "integrator", "enableflags", "disableflags"):
+    for name in ("timestep", "iterations", "ls_iterations", "ls_tolerance", "noslip_iterations", "tolerance",
+                 "impratio", "cone", "solver", "jacobian", "integrator", "enableflags", "disableflags"):
         setattr(child.option, name, getattr(parent.option, name))
     for name in ("njmax", "nconmax", "nstack", "memory", "nuserdata", "nkey", "nuser_body",
                  "nuser_jnt", "nuser_geom", "nuser_site", "nuser_cam", "nuser_tendon",
