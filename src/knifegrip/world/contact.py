@@ -105,6 +105,9 @@ class ContactSettings:
     cone: Cone = "elliptic"
     # Friction rows 3000x harder than the normal row: torsion rows are softer by (mu/eta)^2,
     # up to 1.6e5 at eta/mu = 0.0025, and only this factor stiffens them without lifting.
+    # Lower is cheaper (fewer Newton iterations) but creeps more, as 1/impratio, and the
+    # handle then slides onto the palm where the grasp expects a gap (docs/contact_model.md,
+    # the frontier).
     impratio: float = 3000.0
     # 5 ms, critically damped: rest penetration ~ timeconst and slip dilation 2*timeconst*slip;
     # a comfortable step above MuJoCo's 2-step floor (4 ms).
@@ -121,12 +124,20 @@ class ContactSettings:
     iterations: int = 50
     # MuJoCo default; 1e-10 and 1e-14 changed no measured ratio.
     tolerance: float = 1e-8
-    # MuJoCo's defaults.
+    # MuJoCo's defaults: 10 line-search iterations lost the sliding contract (mu = 2) and the
+    # pivot, ls_tolerance 0.1 saved nothing, no warm start tripled the iterations.
     ls_iterations: int = 50
     ls_tolerance: float = 0.01
     warmstart: bool = True
-    jacobian: Jacobian = "auto"
-    multiccd: bool = True
+    # The same problem in sparse storage: a contact couples the knife's 6 dofs with one finger
+    # chain and the arm, and the elliptic cones' per-iteration Hessian updates, half of a
+    # dense step's instructions, are cheap on the sparse factor. MuJoCo's "auto" is dense
+    # below 60 dofs (the scene has 36).
+    jacobian: Jacobian = "sparse"
+    # One contact per capsule/box-mesh pair: multi-point CCD re-ran the penetration search
+    # four times per touching pair and added ~6 contacts to the wrapped hand (13 -> 7.4 a
+    # step) that neither the contract (fingertip pads) nor the episode needed.
+    multiccd: bool = False
     # Joint damping and servo gains are implicit, so stiff finger servos stay stable at 2 ms.
     integrator: Integrator = "implicitfast"
     # The paper's step (footnote 6), also the 2 ms control period.
