@@ -8,17 +8,16 @@ setting, against the soft-finger contract and the episode's outcome.
     PYTHONPATH=src python benchmarks/contact_frontier.py --list
     PYTHONPATH=src python benchmarks/contact_frontier.py ...the same flags... --render F.json --out F.md
 
-The tables of docs/contact_frontier.md come from
+The tables of docs/contact_frontier.md and docs/contact_frontier_knives.md come from
 
     PYTHONPATH=src python benchmarks/contact_frontier.py --callgrind --repeats 3 \
         --candidates "reference,sparse 1-contact,sparse" --out docs/contact_frontier.md
 
 (about 15 minutes on a shared two-core machine; ``--callgrind`` needs valgrind; every candidate,
-without ``--candidates``, well over an hour). The built-in knives under the reference and the
-chosen settings:
+without ``--candidates``, well over an hour), and (about 10 minutes)
 
     PYTHONPATH=src python benchmarks/contact_frontier.py --knives --phases all --repeats 1 \
-        --candidates "reference,sparse 1-contact" --out F.md
+        --candidates "reference,sparse 1-contact" --out docs/contact_frontier_knives.md
 
 A candidate is a set of `ContactSettings` values (solver options, `multiccd`, the hand's contact
 dimensions...) written over `REFERENCE` (the settings this frontier started from). Each is run as
