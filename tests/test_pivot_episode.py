@@ -142,8 +142,15 @@ def test_the_pivot_seats_the_handle_past_the_first_touch():
     ok, reason = judge(seated, m, PivotLimits(tip_slip_m=0.010))
     assert ok, reason
     assert m["handle_palm_contact"] and m["pivot_angle_error_deg"] <= 3.0
+    assert _held_share(seated) == 1.0  # seated: the handle bears on the hand through the judge's last 0.1 s
     unseated = run_pivot(_sweep_scene(*_RESTING_HANDLE), replace(settings, seat_deg=0.0))
-    assert not pivot_metrics(unseated)["handle_palm_contact"]  # what the seat is for
+    assert _held_share(unseated) < 0.5  # what the seat is for: without it the contact only flickers
+
+
+def _held_share(run) -> float:
+    """The share of the judge's last 0.1 s in which the handle touches the hand."""
+    t, n = run.log.t, run.log.n
+    return float(np.mean(run.log.palm_contact[:n][t[:n] > t[n - 1] - 0.1 + 1e-9]))
 
 
 def test_the_pivot_starts_only_once_both_fingertips_feel_the_pinch():
