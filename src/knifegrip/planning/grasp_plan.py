@@ -105,7 +105,12 @@ class GraspPlan:
     palm_rotation: np.ndarray
     """Requested palm orientation at the pinch (world)."""
     family: str = "palm"
-    """The pinch family it was planned in (`PINCH_FAMILIES`), "custom" for explicit keywords."""
+    """The pinch family it was planned in (`PINCH_FAMILIES`), "custom" for explicit keywords,
+    "search" for the continuous search (`knifegrip.planning.pinch_search`)."""
+    design: dict | None = None
+    """The searched pinch's design variables (`PinchDesign.summary`), None for a family's."""
+    margins: dict | None = None
+    """The searched pinch's normalised margins (`PinchMargins.values`), None for a family's."""
 
     def summary(self) -> dict:
         out = {
@@ -124,6 +129,10 @@ class GraspPlan:
         }
         if self.pinch.edge_angle is not None:  # a cradle pinch (only then: the default report is pinned)
             out["edge_section_angle_deg"] = float(np.degrees(self.pinch.edge_angle))
+        if self.design is not None:
+            out["design"] = self.design
+        if self.margins is not None:
+            out["margins"] = self.margins
         return out
 
 
@@ -248,7 +257,7 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
             pinch = cradle_pinch(spec, knife_rot, height, behind, on_spine, cradle)
         if align_line:
             palm_rot, _ = palm_rotation_for(knife_rot, line_in_palm, point_in_palm, pinch.p2 - pinch.p1)
-        targets = _world_targets(pinch, knife_pos, knife_rot)
+        targets = world_targets(pinch, knife_pos, knife_rot)
         grasp = solver.solve(targets, palm_rot, arm_start, posture=posture)
         where = f"ℓ {1000 * behind:.0f} mm behind the heel"
         if not grasp.converged:
@@ -282,14 +291,14 @@ def with_approach(scene: Scene, plan: GraspPlan, knife_pos: np.ndarray, knife_ro
     Raises:
         GraspPlanError: they do not converge.
     """
-    targets = _world_targets(plan.pinch, knife_pos, knife_rot)
+    targets = world_targets(plan.pinch, knife_pos, knife_rot)
     postures = _approach(PlacementSolver(scene.model, home_qpos), targets, plan.palm_rotation, plan.grasp)
     if postures is None:
         raise GraspPlanError(f"ℓ {1000 * plan.behind_heel:.0f} mm behind the heel: the approach postures do not converge")
     return replace(plan, pregrasp=postures[0], above=postures[1])
 
 
-def _world_targets(pinch: Pinch, knife_pos: np.ndarray, knife_rot: np.ndarray) -> tuple:
+def world_targets(pinch: Pinch, knife_pos: np.ndarray, knife_rot: np.ndarray) -> tuple:
     """((p1, n1), (p2, n2)) of `pinch` in the world, for the knife at (knife_pos, knife_rot)."""
     return tuple((knife_pos + knife_rot @ p, knife_rot @ n) for p, n in ((pinch.p1, pinch.n1), (pinch.p2, pinch.n2)))
 
@@ -384,5 +393,5 @@ def placement_qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) ->
     return qpos
 
 
-__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "plan_grasp", "plan_grasp_in_families", "palm_rotation_for",
+__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "plan_grasp", "world_targets", "plan_grasp_in_families", "palm_rotation_for",
            "level_pinch", "cradle_pinch", "placement_qpos", "with_approach"]

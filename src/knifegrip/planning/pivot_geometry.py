@@ -23,7 +23,9 @@ from scipy.spatial.transform import Rotation
 from knifegrip.world.shadow_hand import FINGER_JOINTS
 
 PIVOT_STEP = np.radians(0.25)
-"""Resolution of the ψ sweep [rad]."""
+"""Least step of the ψ sweep [rad]. The sweep advances conservatively (`_first_within`): each
+step is the handle's clearance over the fastest speed of a handle point about ℓ, so it can
+overshoot no touch; this floor ends the approach once the clearance is below ~0.5 mm."""
 PSI_RESOLUTION = np.radians(0.005)
 """Resolution to which ψ and the near-touch angle are found between two steps of the sweep [rad]."""
 PSI_MAX = np.radians(80.0)
@@ -31,11 +33,21 @@ PSI_MAX = np.radians(80.0)
 _DISTANCE_CUTOFF = 0.2  # [m]; larger distances are reported as the cutoff
 
 PINCHING_GEOMS = ("rh_C_thdistal", "rh_C_ffdistal")
-PALM_GEOMS = ("rh_C_palm0", "rh_C_palm1")
-"""The palm's collision boxes (the power grasp's palm contact)."""
 """The fingertips that hold the handle; their contact is the pinch, not an obstruction."""
+PALM_GEOMS = ("rh_C_palm0", "rh_C_palm1")
+"""The palm's collision boxes."""
+
+POWER_PALM_GEOMS = ("rh_C_palm0", "rh_C_palm1", "rh_C_lfmetacarpal")
+"""The palm's links of a power grasp (the palm boxes and the hypothenar; the judge's palm links)."""
 
 WRAP_FINGERS = ("mf", "rf", "lf")
+
+REACH_GRID = (5, 13, 13)
+"""Samples of (abduction J4, J3, J2 = J1) of the reach check of fingers 3-5 over their ranges."""
+SEARCH_REACH_GRID = (3, 5, 5)
+"""The reach check's grid during a search: every node is one of `REACH_GRID`'s (odd counts that
+halve its intervals), so the estimate is never deeper than the full check, which the chosen
+pinch gets."""
 
 PSI_TOLERANCE = 0.002
 """Clearance at which the handle counts as meeting the hand for the expected ψ [m]: the knife's
@@ -62,6 +74,8 @@ class PivotGeometry:
     """Per finger 3-5: how deep [m] its links could press into the handle at ψ (> 0: reaches)."""
     palm_gap: float = np.nan
     """Distance [m] between the handle and the palm's collision boxes (rh_C_palm0/1) at ψ (NaN: no ψ)."""
+    power_palm_gap: float = np.nan
+    """Distance [m] between the handle and the nearest of `POWER_PALM_GEOMS` at ψ (NaN: no ψ)."""
     handle_palm_tilt: float = np.nan
     """Angle [rad] between the handle's axis and the palm plane at ψ (0: parallel to the palm)."""
     handle_in_palm: np.ndarray | None = None
@@ -92,6 +106,7 @@ class PivotGeometryChecker:
         self._hand = hand
         self._palm_geoms = [m.geom(n).id for n in PALM_GEOMS]
         self._palm_body = m.body("rh_palm").id
+        self._power_palm = [m.geom(n).id for n in POWER_PALM_GEOMS]
         self._fromto = np.zeros(6)
         self._rot: np.ndarray | None = None
         self._quat = np.zeros(4)
@@ -103,7 +118,8 @@ class PivotGeometryChecker:
         self.data.qpos[:] = qpos
         self.data.qpos[self._knife_qadr : self._knife_qadr + 3] = knife_pos
         if self._rot is None or not np.array_equal(self._rot, knife_rot):  # the reach sweeps keep one pose
-            self._rot, self._quat = np.array(knife_rot), Rotation.from_matrix(knife_rot).as_quat(scalar_first=True)
+            self._rot = np.array(knife_rot)
+            mujoco.mju_mat2Quat(self._quat, np.ascontiguousarray(knife_rot, dtype=float).reshape(-1))
         self.data.qpos[self._knife_qadr + 3 : self._knife_qadr + 7] = self._quat
         mujoco.mj_kinematics(self.model, self.data)
 
@@ -115,6 +131,7 @@ class PivotGeometryChecker:
         p1: np.ndarray,
         p2: np.ndarray,
         butt: np.ndarray,
+        reach_grid: tuple[int, int, int] = REACH_GRID,
     ) -> PivotGeometry:
         """Sweep the pivot from the pinch posture `qpos` (robot joints set, knife at its pose).
 
@@ -123,6 +140,7 @@ class PivotGeometryChecker:
             knife_pos, knife_rot: knife pose at the pinch (world).
             p1, p2: world contact points (ℓ through them).
             butt: the handle's end in the knife frame (to pick the sense that lifts it).
+            reach_grid: samples of the reach check (`REACH_GRID`; `SEARCH_REACH_GRID` in a search).
         """
         self._set(qpos, knife_pos, knife_rot)
         clearance = {
@@ -133,28 +151,29 @@ class PivotGeometryChecker:
         butt_w = knife_pos + knife_rot @ butt
         if np.cross(axis, butt_w - p1)[2] < 0:  # turn so that the butt rises
             axis = -axis
+        # the fastest a handle point moves per radian about ℓ: its bounding sphere's farthest point
+        centre = self.data.geom_xpos[self._handle] - p1
+        speed = float(np.linalg.norm(centre - axis * (axis @ centre)) + self.model.geom_rbound[self._handle])
+
         def nearest(angle: float) -> tuple[float, int]:
             pos, rot = _turned(knife_pos, knife_rot, p1, axis, angle)
             self._set(qpos, pos, rot)
             return min((self._distance(g, self._handle), g) for g in self._obstacles)
 
-        psi, psi_near, stop = np.nan, np.nan, ""
-        for angle in np.arange(PIVOT_STEP, PSI_MAX + 1e-12, PIVOT_STEP):
-            gap, geom = nearest(angle)
-            if np.isnan(psi_near) and gap <= PSI_TOLERANCE:
-                psi_near = _crossing(lambda a: nearest(a)[0] - PSI_TOLERANCE, angle - PIVOT_STEP, angle)
-            if gap <= 0.0:
-                psi = _crossing(lambda a: nearest(a)[0], angle - PIVOT_STEP, angle)
-                stop = self.model.geom(nearest(psi)[1]).name
-                break
+        gap = lambda angle: nearest(angle)[0]  # noqa: E731
+        psi_near = _first_within(gap, PSI_TOLERANCE, speed, 0.0)
+        psi = _first_within(gap, 0.0, speed, psi_near) if np.isfinite(psi_near) else np.nan
+        stop = self.model.geom(nearest(psi)[1]).name if np.isfinite(psi) else ""
         reach = {}
-        gap, tilt, in_palm = np.nan, np.nan, None
+        gap_palm, power_gap, tilt, in_palm = np.nan, np.nan, np.nan, None
         if np.isfinite(psi):
             pos, rot = _turned(knife_pos, knife_rot, p1, axis, psi)
-            gap, tilt, in_palm = self.palm_measures(qpos, pos, rot, butt)
-            reach = {f: self._reach(qpos, pos, rot, f) for f in WRAP_FINGERS}
+            gap_palm, tilt, in_palm = self.palm_measures(qpos, pos, rot, butt)
+            power_gap = min(self._distance(self._handle, g) for g in self._power_palm)
+            reach = {f: self._reach(qpos, pos, rot, f, reach_grid) for f in WRAP_FINGERS}
         return PivotGeometry(psi=psi, psi_near=psi_near, stop_geom=stop, rotation_axis=axis, start_clearance=clearance,
-                             reach_margin=reach, palm_gap=gap, handle_palm_tilt=tilt, handle_in_palm=in_palm)
+                             reach_margin=reach, palm_gap=gap_palm, power_palm_gap=power_gap, handle_palm_tilt=tilt,
+                             handle_in_palm=in_palm)
 
     def palm_measures(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray,
                       butt: np.ndarray) -> tuple[float, float, np.ndarray]:
@@ -169,7 +188,8 @@ class PivotGeometryChecker:
         ends = np.array([knife_pos, knife_pos + knife_rot @ butt])
         return gap, tilt, (ends - palm_pos) @ palm_rot
 
-    def _reach(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray, finger: str) -> float:
+    def _reach(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray, finger: str,
+               grid: tuple[int, int, int] = REACH_GRID) -> float:
         """Deepest penetration into the handle over a grid of the finger's flexion [m]."""
         m = self.model
         joints = [m.joint(n) for n in FINGER_JOINTS[finger]]
@@ -179,15 +199,32 @@ class PivotGeometryChecker:
         best = -np.inf
         prefix = f"rh_{finger.upper()}"
         abduction = m.joint(f"{prefix}J4").range
-        for j4 in np.linspace(abduction[0], abduction[1], 5):
-            for j3 in np.linspace(0.0, m.joint(f"{prefix}J3").range[1], 13):
-                for j2 in np.linspace(0.0, m.joint(f"{prefix}J2").range[1], 13):
+        for j4 in np.linspace(abduction[0], abduction[1], grid[0]):
+            for j3 in np.linspace(0.0, m.joint(f"{prefix}J3").range[1], grid[1]):
+                for j2 in np.linspace(0.0, m.joint(f"{prefix}J2").range[1], grid[2]):
                     q[adr[f"{prefix}J4"]], q[adr[f"{prefix}J3"]] = j4, j3
                     q[adr[f"{prefix}J2"]] = q[adr[f"{prefix}J1"]] = j2
                     self._set(q, knife_pos, knife_rot)
                     depth = -min(self._distance(g, self._handle) for g in geoms)
                     best = max(best, depth)
         return float(best)
+
+
+def _first_within(gap, target: float, speed: float, start: float) -> float:
+    """The first pivot angle after `start` [rad] at which `gap(angle)` [m] is at most `target`
+    [m], NaN if none up to `PSI_MAX`. Conservative advancement: the gap falls at most `speed`
+    [m/rad] (the fastest handle point about ℓ), so a step of (gap − target) / speed cannot pass
+    the crossing; steps of at least `PIVOT_STEP`, the crossing bisected (`_crossing`)."""
+    angle, g = start, gap(start)
+    if g <= target:
+        return float(start)
+    while angle < PSI_MAX:
+        nxt = min(angle + max((g - target) / speed, PIVOT_STEP), PSI_MAX)
+        g = gap(nxt)
+        if g <= target:
+            return _crossing(lambda a: gap(a) - target, angle, nxt)
+        angle = nxt
+    return np.nan
 
 
 def _crossing(gap, clear: float, touching: float) -> float:
@@ -208,5 +245,6 @@ def _turned(pos: np.ndarray, rot: np.ndarray, point: np.ndarray, axis: np.ndarra
     return point + turn @ (pos - point), turn @ rot
 
 
-__all__ = ["PivotGeometry", "PivotGeometryChecker", "PINCHING_GEOMS", "PALM_GEOMS", "PIVOT_STEP", "PSI_MAX", "PSI_RESOLUTION",
+__all__ = ["PivotGeometry", "PivotGeometryChecker", "PINCHING_GEOMS", "PALM_GEOMS", "POWER_PALM_GEOMS", "REACH_GRID",
+           "SEARCH_REACH_GRID", "PIVOT_STEP", "PSI_MAX", "PSI_RESOLUTION",
            "PSI_TOLERANCE"]

@@ -66,6 +66,9 @@ well; without a preference the solver wandered along it and stopped wherever its
 out, 0.04 rad apart for inputs a few ulps apart (other CPU kernels). With it the optimum is
 unique: 0.005-0.02 give the same palm orientation to 0.03 deg and the same verdicts on the
 built-in knives from perturbed starts; 0.02 converges in the fewest evaluations."""
+_W_PALM = 100.0
+"""Weight of the palm's orientation in `solve_at_palm`'s arm solve [per unit vector error]: 1 per
+10 mrad against 1 per mm of the palm's position (the system is square: both are met exactly)."""
 MAX_EVALUATIONS = 3000
 """Residual evaluations a posture solve may take; it converges (scipy's ftol) well before."""
 
@@ -177,6 +180,8 @@ class PlacementSolver:
         start: np.ndarray,
         *,
         posture: np.ndarray = NOMINAL_FINGERS,
+        max_evaluations: int = MAX_EVALUATIONS,
+        tolerance: float = 1e-12,
     ) -> Placement:
         """Joint values that put the thumb on targets[0] = (p1, n1), the index on targets[1].
 
@@ -185,6 +190,10 @@ class PlacementSolver:
             palm_rotation: requested palm orientation (3x3, palm-to-world), met softly.
             start: initial arm joints (6,) or full variable vector (20,).
             posture: nominal wrist/thumb/index joints (10,), met softly.
+            max_evaluations: residual evaluations the solve may take (a search caps it: a posture
+                that needs more is far from its warm start).
+            tolerance: scipy's xtol, ftol and gtol (the default solves to convergence; a search
+                stops sooner, `pinch_search.SEARCH_TOLERANCE`).
         """
         x0 = np.empty(20)
         if len(start) == 20:
@@ -212,7 +221,8 @@ class PlacementSolver:
             return evaluate(x)[1].copy()
 
         sol = least_squares(
-            residual, x0, jac=jacobian, bounds=(self.lower, self.upper), xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=MAX_EVALUATIONS
+            residual, x0, jac=jacobian, bounds=(self.lower, self.upper), xtol=tolerance, ftol=tolerance, gtol=tolerance,
+            max_nfev=max_evaluations
         )
         return self._placement(sol.x, targets, palm_rotation)
 
@@ -254,6 +264,128 @@ class PlacementSolver:
         jac[28:, :6] = self._arm_jac
         return res, jac
 
+    def solve_at_palm(
+        self,
+        targets: tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]],
+        palm_rotation: np.ndarray,
+        start: np.ndarray,
+        *,
+        posture: np.ndarray = NOMINAL_FINGERS,
+        palm_position: np.ndarray | None = None,
+        max_evaluations: int = MAX_EVALUATIONS,
+        tolerance: float = 1e-12,
+    ) -> Placement:
+        """The posture that pinches `targets`, in two solves: the hand as a free body (the palm's
+        pose, thumb, index and cap angles; the palm's orientation near `palm_rotation` and the
+        finger posture soft, weighted as in `solve`), then the arm that puts the palm there with
+        the wrist at its nominal posture (six joints for the palm's six coordinates: a square
+        system, its branch the one nearest `start`). Neither solve has the shallow valley that
+        the soft wrist and arm terms leave `solve` (hundreds to 1800 evaluations there: the arm's
+        eight joints place the palm's six coordinates); a warm start converges in 20-60.
+
+        Args:
+            targets, palm_rotation, posture: as `solve` (the orientation met exactly).
+            start: initial arm joints (6,) or full variable vector (20,).
+            palm_position: initial palm position [m] (world); None: from `start`.
+            max_evaluations: residual evaluations each solve may take.
+            tolerance: the hand solve's xtol, ftol and gtol (as `solve`).
+        """
+        x0 = self._start(start, posture)
+        self._set(x0)
+        palm_rot, palm_pos = self.data.xmat[self._palm].reshape(3, 3).copy(), self.data.xpos[self._palm].copy()
+        if palm_position is None:
+            if len(start) == 20:
+                palm_position = palm_pos
+            else:  # cold: the nominal fingertips' midpoint onto the contacts' midpoint
+                tips = [self.data.xpos[self._bodies[f]] for f in ("th", "ff")]
+                middle = palm_rot.T @ (0.5 * (tips[0] + tips[1]) - palm_pos)
+                palm_position = 0.5 * (targets[0][0] + targets[1][0]) - palm_rotation @ middle
+        hand = slice(8, 20)
+        y0 = np.r_[palm_position, np.zeros(3), x0[hand]]
+        inf = np.full(6, np.inf)
+        fun, jac = _memo(lambda v: self._hand_residual(v, targets, palm_rotation, posture))
+        y = least_squares(fun, y0, jac=jac, bounds=(np.r_[-inf, self.lower[hand]], np.r_[inf, self.upper[hand]]),
+                          xtol=tolerance, ftol=tolerance, gtol=tolerance, max_nfev=max_evaluations).x
+        palm = _turn_and_jacobian(y[3:6])[0] @ palm_rotation
+        wrist = np.clip(posture[:2], self.lower[6:8], self.upper[6:8])
+        fun, jac = _memo(lambda v: self._arm_residual(v, y[:3], palm, wrist))
+        z = least_squares(fun, x0[:6], jac=jac, bounds=(self.lower[:6], self.upper[:6]), xtol=1e-12, ftol=1e-12,
+                          gtol=1e-12, max_nfev=max_evaluations).x
+        return self._placement(np.r_[z, wrist, y[6:]], targets, palm_rotation)
+
+    def _start(self, start: np.ndarray, posture: np.ndarray) -> np.ndarray:
+        x0 = np.empty(20)
+        if len(start) == 20:
+            x0[:] = start
+        else:
+            x0[:6] = start
+            x0[6:16] = posture
+            x0[16:] = [np.radians(60.0), 0.0, np.radians(60.0), 0.0]
+        return np.clip(x0, self.lower + 1e-9, self.upper - 1e-9)
+
+    def _hand_residual(self, y, targets, palm_rotation, posture) -> tuple[np.ndarray, np.ndarray]:
+        """Contacts, palm orientation (soft, `_W_ORI`) and finger posture with the palm at
+        y[:3] turned by the rotation vector y[3:6] from `palm_rotation`; y[6:] the thumb, index
+        and cap angles (x[8:20] of `solve`)."""
+        self.data.qpos[self._qadr[8:16]] = y[6:14]
+        self.data.qpos[self._ff1_qadr] = y[13]
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
+        palm_rot, palm_pos = self.data.xmat[self._palm].reshape(3, 3), self.data.xpos[self._palm]
+        tilt, lever = _turn_and_jacobian(y[3:6])  # the palm's turn off the request, and d(turn)/dy
+        palm = tilt @ palm_rotation
+        turn = palm @ palm_rot.T  # the hand as it is -> the hand at the solved palm
+        res, jac = np.zeros(12 + 6 + 8), np.zeros((26, 18))
+        for k, (finger, (p, n)) in enumerate(zip(("th", "ff"), targets)):
+            body = self._bodies[finger]
+            rot = self.data.xmat[body].reshape(3, 3)
+            local, normal_b, dth, dph = _cap_frame(finger, y[14 + 2 * k], y[15 + 2 * k])
+            point_now = self.data.xpos[body] + rot @ local
+            arm = turn @ (point_now - palm_pos)
+            normal = turn @ (rot @ normal_b)
+            mujoco.mj_jac(self.model, self.data, self._jac[:3], self._jac[3:], point_now, body)
+            cols = self._columns(self._jac)[:, 8:16]
+            radius = FINGERTIPS[finger].radius
+            rows = slice(6 * k, 6 * k + 3)
+            res[rows] = _W_POS * (y[:3] + arm - p)
+            jac[rows, :3] = _W_POS * np.eye(3)
+            jac[rows, 3:6] = -_W_POS * _skew(arm) @ lever
+            jac[rows, 6:14] = _W_POS * turn @ cols[:3]
+            jac[rows, 14 + 2 * k] = _W_POS * radius * turn @ rot @ dth
+            jac[rows, 15 + 2 * k] = _W_POS * radius * turn @ rot @ dph
+            rows = slice(6 * k + 3, 6 * k + 6)
+            res[rows] = _W_NRM * (normal - n)
+            jac[rows, 3:6] = -_W_NRM * _skew(normal) @ lever
+            jac[rows, 6:14] = -_W_NRM * _skew(normal) @ turn @ cols[3:]
+            jac[rows, 14 + 2 * k] = _W_NRM * turn @ rot @ dth
+            jac[rows, 15 + 2 * k] = _W_NRM * turn @ rot @ dph
+        for k, col in enumerate((0, 2)):  # palm x (thumb side) and z (fingers) axes, as `solve`
+            rows = slice(12 + 3 * k, 15 + 3 * k)
+            res[rows] = _W_ORI * (palm[:, col] - palm_rotation[:, col])
+            jac[rows, 3:6] = -_W_ORI * _skew(palm[:, col]) @ lever
+        res[18:] = _W_POSTURE * (y[6:14] - posture[2:])
+        jac[18:, 6:14] = _W_POSTURE * np.eye(8)
+        return res, jac
+
+    def _arm_residual(self, z, palm_position, palm_rotation, wrist) -> tuple[np.ndarray, np.ndarray]:
+        """The palm's pose error (position [m] by `_W_POS`, the x and z axes by `_W_PALM`) for the
+        arm's joints z (x[:6] of `solve`) with the wrist at `wrist` (2,) [rad]."""
+        self.data.qpos[self._qadr[:6]] = z
+        self.data.qpos[self._qadr[6:8]] = wrist
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
+        rot, pos = self.data.xmat[self._palm].reshape(3, 3), self.data.xpos[self._palm]
+        mujoco.mj_jacBody(self.model, self.data, self._jac[:3], self._jac[3:], self._palm)
+        cols = self._columns(self._jac)[:, :6]
+        res, jac = np.zeros(9), np.zeros((9, 6))
+        res[:3] = _W_POS * (pos - palm_position)
+        jac[:3] = _W_POS * cols[:3]
+        for k, col in enumerate((0, 2)):
+            rows = slice(3 + 3 * k, 6 + 3 * k)
+            res[rows] = _W_PALM * (rot[:, col] - palm_rotation[:, col])
+            jac[rows] = -_W_PALM * _skew(rot[:, col]) @ cols[3:]
+        return res, jac
+
     def _placement(self, x, targets, palm_rotation) -> Placement:
         self._set(x)
         pos_err, nrm_err = np.zeros(2), np.zeros(2)
@@ -285,6 +417,33 @@ class PlacementSolver:
             local, normal_b = cap_point(finger, *placement.cap_angles[k])
             out[finger] = (self.data.xpos[body] + rot @ local, rot @ normal_b)
         return out
+
+
+def _turn_and_jacobian(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rotation matrix of the rotation vector `v` [rad] and its left Jacobian J (a change dv
+    turns R by the small rotation J dv)."""
+    theta = float(np.linalg.norm(v))
+    k = _skew(v)
+    if theta < 1e-8:
+        return np.eye(3) + k, np.eye(3) + 0.5 * k
+    a, b = np.sin(theta) / theta, (1.0 - np.cos(theta)) / theta**2
+    c = (theta - np.sin(theta)) / theta**3
+    return np.eye(3) + a * k + b * k @ k, np.eye(3) + b * k + c * k @ k
+
+
+def _memo(both):
+    """(residual, jacobian) callables for least_squares from one function returning both: it asks
+    for the Jacobian at the point it just evaluated, so one pass serves the two."""
+    last: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+    def evaluate(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        key = x.tobytes()
+        if key not in last:
+            last.clear()
+            last[key] = both(x)
+        return last[key]
+
+    return (lambda x: evaluate(x)[0].copy()), (lambda x: evaluate(x)[1].copy())
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
