@@ -3,8 +3,9 @@
     .venv/bin/python benchmarks/random_knives.py [--knives 16] [--seed 1000] [--phases all [--disturbance]] > table.md
 
 Each knife is drawn from the ranges of real kitchen knives (../shared/reference/knives.md): steel blade
-80-300 mm long, 15-90 mm high, 1.5-3 mm thick, pointed or square tip; handle 90-140 mm long,
-18-30 mm high, 12-25 mm thick, oval or box, 600-1400 kg/m³. Each runs phase 1 once
+80-300 mm long, 15-100 mm high, 1.5-6 mm thick, pointed or square tip; handle 90-145 mm long,
+18-30 mm high, 12-25 mm thick, oval or box, 600-1400 kg/m³; a draw heavier than 0.45 kg is drawn
+again (`MAX_MASS`) from the same generator. Each runs phase 1 once
 (μ = 1, μ_board = 0.05, η = 0.005) on two workers. The script prints one markdown table: pass, or
 refused before lifting with the strategy's reason, or a controller failure with its reason.
 With ``--phases all`` each knife runs the whole episode of `knifegrip run` instead (its knife
@@ -23,18 +24,27 @@ import numpy as np
 from knifegrip.geometry import BladeSpec, HandleSpec, KnifeSpec
 
 
+MAX_MASS = 0.45
+"""Heaviest knife drawn [kg]; heavier draws are drawn again."""
+
+
 def random_knife(seed: int) -> KnifeSpec:
-    """A kitchen knife drawn from the ranges in the module docstring."""
+    """A kitchen knife drawn from the ranges in the module docstring (redrawn while too heavy)."""
+    from knifegrip.geometry import mass_properties  # noqa: PLC0415
+
     rng = np.random.default_rng(seed)
-    handle_height, handle_thickness = rng.uniform(0.018, 0.030), rng.uniform(0.012, 0.025)
-    return KnifeSpec(
-        name=f"random-{seed}",
-        blade=BladeSpec(length=rng.uniform(0.08, 0.30), height=rng.uniform(0.015, 0.09),
-                        thickness=rng.uniform(0.0015, 0.0030), tip=str(rng.choice(["pointed", "square"])),
-                        density=7800.0),
-        handle=HandleSpec(length=rng.uniform(0.09, 0.14), height=handle_height, thickness=handle_thickness,
-                          shape=str(rng.choice(["oval", "box"])), density=rng.uniform(600.0, 1400.0)),
-    )
+    while True:
+        handle_height, handle_thickness = rng.uniform(0.018, 0.030), rng.uniform(0.012, 0.025)
+        spec = KnifeSpec(
+            name=f"random-{seed}",
+            blade=BladeSpec(length=rng.uniform(0.08, 0.30), height=rng.uniform(0.015, 0.10),
+                            thickness=rng.uniform(0.0015, 0.0060), tip=str(rng.choice(["pointed", "square"])),
+                            density=7800.0),
+            handle=HandleSpec(length=rng.uniform(0.09, 0.145), height=handle_height, thickness=handle_thickness,
+                              shape=str(rng.choice(["oval", "box"])), density=rng.uniform(600.0, 1400.0)),
+        )
+        if mass_properties(spec).mass <= MAX_MASS:
+            return spec
 
 
 def one(seed: int) -> str:

@@ -45,8 +45,9 @@ from knifegrip.scenario_sections import (
 from knifegrip.world.contact import ContactSettings
 from knifegrip.world.scene import BoardGeometry, SceneConfig
 
-PINCH_ORDER = {"auto": ("palm", "fingers"), "palm": ("palm",), "fingers": ("fingers",)}
-"""The pinch families `pivot.pinch_family` lets the planner try, in order."""
+PINCH_ORDER = {"auto": ("search",), "palm": ("palm",), "fingers": ("fingers",)}
+"""How `pivot.pinch_family` lets the planner find the pinch: "auto" searches it
+(`knifegrip.planning.pinch_search`), "palm" and "fingers" take that fixed family."""
 
 BOARD_MARGIN_M = 0.01
 """Closest the knife's footprint may come to the board's edge [m]."""

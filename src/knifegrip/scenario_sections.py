@@ -148,10 +148,10 @@ class PivotScenario(Section):
     seat_deg: Annotated[float, Field(ge=0, le=5)] = _PIVOT.seat_deg
     """How much further the pivot turns after the hand first feels the handle, before it freezes [deg]."""
     pinch_family: Literal["auto", "palm", "fingers"] = "auto"
-    """Where the pivot leaves the handle (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`): on the
-    palm or its little-finger edge ("palm"), under the proximal phalanges of fingers 3-5
-    ("fingers", the only one up to session 6), or "palm" where a pinch of it fits and else
-    "fingers" ("auto")."""
+    """How the pinch is found: searched for the most margin of both phases ("auto",
+    `knifegrip.planning.pinch_search`), or one fixed family (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`):
+    the pivot ends on the palm or its little-finger edge ("palm") or under the proximal phalanges
+    of fingers 3-5 ("fingers")."""
 
 
 class GraspScenario(Section):

@@ -53,8 +53,9 @@ class PivotSettings:
     psi_overshoot_deg: float = 0.5
     """How far past the handle's first touch of the hand the path goes [deg]."""
     behind_heel_fraction: float | None = None
-    pinch_families: tuple[str, ...] = ("palm", "fingers")
-    """The pinch families the planner tries, in order (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`)."""
+    pinch_families: tuple[str, ...] = ("search",)
+    """How the pinch is found: ("search",), the continuous search (`knifegrip.planning.pinch_search`),
+    or fixed pinch families tried in order (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`)."""
     plan_options: Mapping[str, Any] | None = None
     """Keywords for `plan_grasp` (one pinch family: line_in_palm, point_in_palm, posture,
     candidates, max_palm_gap, align_line) in place of `pinch_families`; None: those."""
@@ -74,10 +75,10 @@ class PivotSettings:
     steer_ki_min: float = 1.5
     """Least integral gain of the steering [1/s]."""
     cradle_fallback: bool = True
-    """Where the level pinch's squeeze window is empty or narrower than `MIN_WINDOW_RATIO`, plan
-    cradle pinches (`CRADLE_LOWERING_DEG`, both `knifegrip.planning.pinch_plan`) and take the
-    widest window among them, "palm" family first; the level pinch (and its refusal) stays when
-    none is wide enough."""
+    """Fixed families only: where the level pinch's squeeze window is empty or narrower than
+    `MIN_WINDOW_RATIO`, plan cradle pinches (`CRADLE_LOWERING_DEG`, both
+    `knifegrip.planning.pinch_plan`) and take the widest window among them, "palm" family first;
+    the level pinch (and its refusal) stays when none is wide enough."""
     seat_deg: float = 0.15
     """How much further the pivot turns after the hand first feels the handle, before it freezes
     [deg]. Frozen at the first touch (0.05 N), the handle can rest on the link with no preload

@@ -284,7 +284,7 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
 
 
 def with_approach(scene: Scene, plan: GraspPlan, knife_pos: np.ndarray, knife_rot: np.ndarray,
-                  home_qpos: np.ndarray) -> GraspPlan:
+                  home_qpos: np.ndarray, *, at_palm: bool = False) -> GraspPlan:
     """`plan` (from `plan_grasp(approach=False)` for the knife at (knife_pos, knife_rot)) with its
     pre-grasp and above-grasp postures, the ones `plan_grasp` would have solved.
 
@@ -292,7 +292,7 @@ def with_approach(scene: Scene, plan: GraspPlan, knife_pos: np.ndarray, knife_ro
         GraspPlanError: they do not converge.
     """
     targets = world_targets(plan.pinch, knife_pos, knife_rot)
-    postures = _approach(PlacementSolver(scene.model, home_qpos), targets, plan.palm_rotation, plan.grasp)
+    postures = _approach(PlacementSolver(scene.model, home_qpos), targets, plan.palm_rotation, plan.grasp, at_palm)
     if postures is None:
         raise GraspPlanError(f"ℓ {1000 * plan.behind_heel:.0f} mm behind the heel: the approach postures do not converge")
     return replace(plan, pregrasp=postures[0], above=postures[1])
@@ -303,12 +303,14 @@ def world_targets(pinch: Pinch, knife_pos: np.ndarray, knife_rot: np.ndarray) ->
     return tuple((knife_pos + knife_rot @ p, knife_rot @ n) for p, n in ((pinch.p1, pinch.n1), (pinch.p2, pinch.n2)))
 
 
-def _approach(solver: PlacementSolver, targets, palm_rot: np.ndarray, grasp: Placement) -> tuple[Placement, Placement] | None:
+def _approach(solver: PlacementSolver, targets, palm_rot: np.ndarray, grasp: Placement,
+              at_palm: bool = False) -> tuple[Placement, Placement] | None:
     """The pre-grasp (fingertips `BACKOFF` out along the normals) and above-grasp (`LIFT` higher)
     postures from the pinch posture `grasp`; None if either does not converge."""
-    pregrasp = _solve_offset(solver, targets, lambda p, n, s: p - s * BACKOFF * n, palm_rot, grasp)
+    pregrasp = _solve_offset(solver, targets, lambda p, n, s: p - s * BACKOFF * n, palm_rot, grasp, at_palm=at_palm)
     back = tuple((p - BACKOFF * n, n) for p, n in targets)
-    above = _solve_offset(solver, back, lambda p, n, s: p + np.array([0.0, 0.0, s * LIFT]), palm_rot, pregrasp)
+    above = _solve_offset(solver, back, lambda p, n, s: p + np.array([0.0, 0.0, s * LIFT]), palm_rot, pregrasp,
+                          at_palm=at_palm)
     return (pregrasp, above) if pregrasp.converged and above.converged else None
 
 
@@ -340,7 +342,7 @@ def plan_grasp_in_families(scene: Scene, knife_pos: np.ndarray, knife_rot: np.nd
 
 
 def _solve_offset(solver: PlacementSolver, targets, moved, palm_rot: np.ndarray, start: Placement,
-                  steps: int = 4) -> Placement:
+                  steps: int = 4, at_palm: bool = False) -> Placement:
     """The posture for the contacts `targets` moved by `moved(p, n, 1)`, started from `start`.
 
     Solved in one jump first; if that does not converge, by continuation in `steps` equal steps
@@ -350,7 +352,10 @@ def _solve_offset(solver: PlacementSolver, targets, moved, palm_rot: np.ndarray,
     """
     def solve(s: float, x0: Placement) -> Placement:
         moved_targets = tuple((moved(p, n, s), n) for p, n in targets)
-        return solver.solve(moved_targets, palm_rot, np.r_[x0.q, x0.cap_angles.reshape(-1)])
+        x = np.r_[x0.q, x0.cap_angles.reshape(-1)]
+        if at_palm:  # as the searched grasp was solved (`PlacementSolver.solve_at_palm`)
+            return solver.solve_at_palm(moved_targets, palm_rot, x, palm_position=x0.palm_position)
+        return solver.solve(moved_targets, palm_rot, x)
 
     result = solve(1.0, start)
     if result.converged:
