@@ -2,9 +2,9 @@
 
     PYTHONPATH=src .venv/bin/python benchmarks/pinch_search_sensitivity.py [--cases chef:1 ...] > table.md
 
-Each case is planned from its keyframe (the robot at home, the knife resting at K0; no simulation
-step) at the defaults and with one default of `knifegrip.planning.pinch_search` or the design
-box (`knifegrip.planning.pinch_design.DESIGN_BOUNDS`, each variable's range about the nominal
+Each case is planned by the search alone (`pinch_families=(SEARCH,)`) from its keyframe (the robot
+at home, the knife resting at K0; no simulation step) at the defaults and with one default of
+`knifegrip.planning.pinch_search` or the design box (`knifegrip.planning.pinch_design.DESIGN_BOUNDS`, each variable's range about the nominal
 design) scaled by 0.5 and 1.5. A verdict is "planned" (with its smallest margin and binding
 constraint) or "refused" (the constraint named). The table also gives each plan's CPU time.
 """
@@ -25,6 +25,7 @@ def plan_once(case: str) -> str:
     from knifegrip.mechanics.contact_forces import ContactForceParams  # noqa: PLC0415
     from knifegrip.planning.grasp_plan import GraspPlanError  # noqa: PLC0415
     from knifegrip.planning.pinch_plan import PinchPlanSettings, SqueezeRefusal, plan_pinch  # noqa: PLC0415
+    from knifegrip.planning.pinch_settings import SEARCH  # noqa: PLC0415
     from knifegrip.world.contact import ContactSettings  # noqa: PLC0415
     from knifegrip.world.motors import ActuatorMap  # noqa: PLC0415
     from knifegrip.world.scene import SceneConfig, compile_scene  # noqa: PLC0415
@@ -40,7 +41,7 @@ def plan_once(case: str) -> str:
                                 eta=scene.config.contact.eta, kappa=0.8)
     t = time.process_time()
     try:
-        planned = plan_pinch(scene, motors, params, PinchPlanSettings(), data.xpos[k].copy(),
+        planned = plan_pinch(scene, motors, params, PinchPlanSettings(pinch_families=(SEARCH,)), data.xpos[k].copy(),
                              data.xmat[k].reshape(3, 3).copy(), data.qpos.copy(), np.array(scene.config.arm_home))
         m = planned.plan.margins
         binding = min(m, key=m.get)

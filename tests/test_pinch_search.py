@@ -13,7 +13,7 @@ from knifegrip.planning.pinch_design import NOMINAL, PinchDesign, design_palm_ro
 from knifegrip.planning.pinch_margins import MIN_WINDOW_RATIO, PinchMargins, window_margin
 from knifegrip.planning.pinch_plan import attemptable, plan_pinch
 from knifegrip.planning.pinch_search import PinchSearch
-from knifegrip.planning.pinch_settings import PinchPlanSettings
+from knifegrip.planning.pinch_settings import SEARCH, PinchPlanSettings
 from knifegrip.planning.pivot_geometry import (POWER_PALM_GEOMS, PSI_RESOLUTION, SEARCH_REACH_GRID,
                                                PivotGeometryChecker)
 from knifegrip.world.contact import ContactSettings
@@ -23,6 +23,9 @@ from knifegrip.world.shadow_hand import COUPLED_JOINTS, HAND_JOINTS
 from knifegrip.world.ur10 import UR10_JOINTS
 
 pytestmark = pytest.mark.xdist_group("pinch_search")
+
+SEARCH_ONLY = PinchPlanSettings(pinch_families=(SEARCH,))
+"""The search alone (the default searches only where no fixed family's pinch fits)."""
 
 
 def _inputs(knife: str = "chef", mu: float = 1.0):
@@ -40,7 +43,7 @@ def _inputs(knife: str = "chef", mu: float = 1.0):
 @pytest.fixture(scope="module")
 def chef_half():
     inputs = _inputs("chef", 0.5)
-    return inputs, plan_pinch(*inputs[:3], PinchPlanSettings(), *inputs[3:])
+    return inputs, plan_pinch(*inputs[:3], SEARCH_ONLY, *inputs[3:])
 
 
 def _window(f_min: float, f_max: float) -> SqueezeWindow:
@@ -73,7 +76,7 @@ def test_the_chef_at_mu_half_plans_an_attemptable_window_on_a_palm_side_pinch(ch
 
 def test_the_plan_is_a_function_of_its_inputs_and_its_seed(chef_half):
     inputs, planned = chef_half
-    again = plan_pinch(*inputs[:3], PinchPlanSettings(), *inputs[3:])
+    again = plan_pinch(*inputs[:3], SEARCH_ONLY, *inputs[3:])
     assert again.plan.design == planned.plan.design and again.plan.margins == planned.plan.margins
     assert np.array_equal(again.plan.grasp.q, planned.plan.grasp.q)
     assert again.window == planned.window
@@ -85,12 +88,12 @@ def test_a_refusal_names_its_binding_constraint_and_how_much_it_is_missed(monkey
     inputs = _inputs("chef")
     with pytest.raises(GraspPlanError, match=r"the hand comes within \d+\.\d mm of the board, \d+\.\d mm short of "
                                              r"the 50 mm it needs"):
-        plan_pinch(*inputs[:3], PinchPlanSettings(), *inputs[3:])
+        plan_pinch(*inputs[:3], SEARCH_ONLY, *inputs[3:])
 
 
 def test_the_posture_at_the_palm_meets_the_contacts_and_a_warm_start_finds_the_same_one():
     scene, _, _, k_pos, k_rot, qpos, arm = _inputs("chef")
-    search = PinchSearch(*_inputs("chef")[:3], PinchPlanSettings(), k_pos, k_rot, qpos, arm)
+    search = PinchSearch(*_inputs("chef")[:3], SEARCH_ONLY, k_pos, k_rot, qpos, arm)
     rot, on_spine = design_palm_rotation(k_rot, NOMINAL)
     targets = world_targets(design_pinch(scene.config.knife, k_rot, search.height, NOMINAL, on_spine), k_pos, k_rot)
     cold = search.solver.solve_at_palm(targets, rot, arm)
@@ -105,7 +108,7 @@ def test_the_posture_at_the_palm_meets_the_contacts_and_a_warm_start_finds_the_s
 
 def test_psi_by_conservative_advancement_is_the_first_touch_of_a_fine_sweep():
     scene, _, _, k_pos, k_rot, qpos, arm = _inputs("chef")
-    search = PinchSearch(*_inputs("chef")[:3], PinchPlanSettings(), k_pos, k_rot, qpos, arm)
+    search = PinchSearch(*_inputs("chef")[:3], SEARCH_ONLY, k_pos, k_rot, qpos, arm)
     candidate = search.evaluate(NOMINAL)
     geometry = candidate.geometry
     checker = PivotGeometryChecker(scene.model)

@@ -147,11 +147,12 @@ class PivotScenario(Section):
     """Least integral gain of that steering [1/s]."""
     seat_deg: Annotated[float, Field(ge=0, le=5)] = _PIVOT.seat_deg
     """How much further the pivot turns after the hand first feels the handle, before it freezes [deg]."""
-    pinch_family: Literal["auto", "palm", "fingers"] = "auto"
-    """How the pinch is found: searched for the most margin of both phases ("auto",
-    `knifegrip.planning.pinch_search`), or one fixed family (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`):
-    the pivot ends on the palm or its little-finger edge ("palm") or under the proximal phalanges
-    of fingers 3-5 ("fingers")."""
+    pinch_family: Literal["auto", "search", "palm", "fingers"] = "auto"
+    """How the pinch is found: one fixed family (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`),
+    the pivot ending on the palm or its little-finger edge ("palm") or under the proximal
+    phalanges of fingers 3-5 ("fingers"); searched for the most margin of both phases
+    ("search", `knifegrip.planning.pinch_search`); or "palm", else "fingers", else searched
+    where no fixed pinch fits ("auto")."""
 
 
 class GraspScenario(Section):

@@ -53,9 +53,11 @@ class PivotSettings:
     psi_overshoot_deg: float = 0.5
     """How far past the handle's first touch of the hand the path goes [deg]."""
     behind_heel_fraction: float | None = None
-    pinch_families: tuple[str, ...] = ("search",)
-    """How the pinch is found: ("search",), the continuous search (`knifegrip.planning.pinch_search`),
-    or fixed pinch families tried in order (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`)."""
+    pinch_families: tuple[str, ...] = ("palm", "fingers", "search")
+    """How the pinch is found: fixed pinch families tried in order
+    (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`), then, where no pinch of theirs passes the
+    kinematic checks, the continuous search (`knifegrip.planning.pinch_search`) if "search"
+    follows them; ("search",): the search alone."""
     plan_options: Mapping[str, Any] | None = None
     """Keywords for `plan_grasp` (one pinch family: line_in_palm, point_in_palm, posture,
     candidates, max_palm_gap, align_line) in place of `pinch_families`; None: those."""

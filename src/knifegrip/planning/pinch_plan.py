@@ -98,7 +98,16 @@ def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, se
         psi = plan.geometry.psi + np.radians(settings.psi_overshoot_deg)
         return PinchPlan(plan, psi, pivot.point_k, pivot.path, pivot.phi, pivot.window, pivot.strength, pivot.thumb,
                          pivot.index)
-    planned = plan_one_pinch(scene, motors, params, settings, k_pos, k_rot, home_qpos, arm_q)
+    try:
+        planned = plan_one_pinch(scene, motors, params, settings, k_pos, k_rot, home_qpos, arm_q)
+    except GraspPlanError as exc:
+        if not settings.search_fallback:
+            raise
+        try:
+            return plan_pinch(scene, motors, params, replace(settings, pinch_families=(SEARCH,), window_first=False),
+                              k_pos, k_rot, home_qpos, arm_q)
+        except (GraspPlanError, SqueezeRefusal) as searched:
+            raise type(searched)(f"{exc} Nor the search: {searched}") from exc
     if settings.cradle_fallback and not attemptable(planned.window):
         # The level pinch leaves no squeeze window: try pinches lower on the section.
         planned = cradle_fallback(scene, motors, params, settings, k_pos, k_rot, home_qpos, arm_q) or planned
@@ -184,7 +193,9 @@ def prospect_pinches(scene: Scene, settings: PinchPlanSettings, k_rot: np.ndarra
     bounds, in order (see there)."""
     spec = scene.config.knife
     _, on_spine = palm_rotation_for(k_rot)
-    if settings.searched:
+    if not settings.searched:
+        yield from fixed_pinches(settings, spec, k_rot, height, on_spine)
+    if settings.searched or settings.search_fallback:
         lo, hi = DESIGN_BOUNDS[3] if settings.behind_heel_fraction is None else (settings.behind_heel_fraction,) * 2
         for fraction in dict.fromkeys((lo, hi)):
             design = PinchDesign(crossing=float(fraction))
@@ -196,7 +207,11 @@ def prospect_pinches(scene: Scene, settings: PinchPlanSettings, k_rot: np.ndarra
             design = PinchDesign(crossing=float(x[0]), spine_lowering=float(x[1]), edge_lowering=float(x[2]))
             what = f"cradled {np.degrees(x[1]):.1f}°/{np.degrees(x[2]):.1f}°"
             yield design.crossing * spec.handle.length, design_pinch(spec, k_rot, height, design, on_spine), what
-        return
+
+
+def fixed_pinches(settings: PinchPlanSettings, spec, k_rot: np.ndarray, height: float, on_spine: bool):
+    """The pinches of `prospect_pinches` the fixed families may take: every crossing, level and,
+    with `cradle_fallback`, cradled."""
     lowerings = [None]
     if settings.cradle_fallback and spec.handle.shape != "box":
         lowerings += [(np.radians(a), np.radians(b)) for a, b in CRADLE_LOWERING_DEG]

@@ -23,9 +23,10 @@ class PinchPlanSettings:
     """How far past the handle's first touch of the hand the path goes [deg]."""
     behind_heel_fraction: float | None = None
     """Where ℓ crosses the handle, as a fraction of its length behind the heel; None: searched."""
-    pinch_families: tuple[str, ...] = (SEARCH,)
-    """How the pinch is found: `SEARCH` (the continuous search of `pinch_search`), or the fixed
-    pinch families tried in order (`grasp_plan.PINCH_FAMILIES`: "palm", "fingers")."""
+    pinch_families: tuple[str, ...] = ("palm", "fingers", SEARCH)
+    """How the pinch is found: the fixed pinch families tried in order (`grasp_plan.PINCH_FAMILIES`:
+    "palm", "fingers"), followed by `SEARCH` where no pinch of theirs passes the kinematic checks
+    (the continuous search of `pinch_search`); `SEARCH` alone: the search only."""
     plan_options: Mapping[str, Any] | None = None
     """Keywords for `plan_grasp` (one family) in place of `pinch_families`; None: those."""
     t01: float = 1.0
@@ -47,6 +48,11 @@ class PinchPlanSettings:
     def searched(self) -> bool:
         """Whether the pinch is searched (`SEARCH`) rather than taken from fixed families."""
         return self.plan_options is None and self.pinch_families == (SEARCH,)
+
+    @property
+    def search_fallback(self) -> bool:
+        """Whether the search follows fixed families that refuse on kinematics."""
+        return self.plan_options is None and SEARCH in self.pinch_families and not self.searched
 
 
 __all__ = ["SEARCH", "PinchPlanSettings"]
