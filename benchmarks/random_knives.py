@@ -68,7 +68,7 @@ def one(seed: int) -> str:
             f"{m['torque_saturation_fraction']:.3f} | {verdict} | {'' if ok else reason[:110]} |")
 
 
-def one_episode(seed: int, disturbance: bool) -> str:
+def one_episode(seed: int, disturbance: bool, pinch_family: str = "auto") -> str:
     import tempfile  # noqa: PLC0415 (in the worker)
     from pathlib import Path  # noqa: PLC0415
 
@@ -82,7 +82,8 @@ def one_episode(seed: int, disturbance: bool) -> str:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"{spec.name}.toml"
         path.write_text(tomli_w.dumps(spec.model_dump(mode="json")))
-        r = run_scenario(Scenario(knife=str(path), phases="all", disturbance=disturbance), out=None)
+        scenario = Scenario(knife=str(path), phases="all", disturbance=disturbance, pivot={"pinch_family": pinch_family})
+        r = run_scenario(scenario, out=None)
     m, b, h = r["metrics"], spec.blade, spec.handle
     weight = knife_weight(r)
     verdict = "pass" if r["success"] else ("refused" if r["reason"].startswith("refused before lifting")
@@ -113,13 +114,15 @@ def main() -> None:
                         help="phase 1 only (default) or the whole episode")
     parser.add_argument("--disturbance", action="store_true", help="with --phases all: the disturbance test too")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--pinch-family", default="auto", choices=("auto", "search", "palm", "fingers"),
+                        help="with --phases all: the scenario's pivot.pinch_family (default auto)")
     args = parser.parse_args()
     seeds = range(args.seed, args.seed + args.knives)
     if args.phases == "all":
         print("| seed | tip | handle | blade [mm] | handle [mm] | pinch | verdict | grasp | phase-2 motion mm / ° "
               "| lift mm | hold drift mm / ° | least limit / target (force / torque) | reason |")
         print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-        jobs, extra = one_episode, [[args.disturbance] * args.knives]
+        jobs, extra = one_episode, [[args.disturbance] * args.knives, [args.pinch_family] * args.knives]
     else:
         print("| seed | tip | handle | blade [mm] | handle [mm] | mass [kg] | window [N] | squeeze [N] | slip [mm] "
               "| saturation | verdict | reason |")
