@@ -137,7 +137,8 @@ class PinchSearch:
         if grasp.converged:
             qpos = placement_qpos(self.scene, self.home_qpos, grasp)
             geometry = self.checker.check(qpos, self.k_pos, self.k_rot, targets[0][0], targets[1][0],
-                                          handle_end(self.spec), reach_grid=REACH_GRID if full else SEARCH_REACH_GRID)
+                                          handle_end(self.spec), reach_grid=REACH_GRID if full else SEARCH_REACH_GRID,
+                                          advance=True)
             if np.isfinite(geometry.psi):
                 psi = geometry.psi + np.radians(self.settings.psi_overshoot_deg)
                 pivot = pinch_window(self.scene, self.motors, self.params, self.settings, self.k_pos, self.k_rot,

@@ -23,9 +23,10 @@ from scipy.spatial.transform import Rotation
 from knifegrip.world.shadow_hand import FINGER_JOINTS
 
 PIVOT_STEP = np.radians(0.25)
-"""Least step of the ψ sweep [rad]. The sweep advances conservatively (`_first_within`): each
-step is the handle's clearance over the fastest speed of a handle point about ℓ, so it can
-overshoot no touch; this floor ends the approach once the clearance is below ~0.5 mm."""
+"""Step of the fixed families' ψ sweep [rad], and the least step of the search's, which advances
+conservatively (`_first_within`): each step is the handle's clearance over the fastest speed of
+a handle point about ℓ, so it can overshoot no touch; this floor ends the approach once the
+clearance is below ~0.5 mm."""
 PSI_RESOLUTION = np.radians(0.005)
 """Resolution to which ψ and the near-touch angle are found between two steps of the sweep [rad]."""
 PSI_MAX = np.radians(80.0)
@@ -119,7 +120,7 @@ class PivotGeometryChecker:
         self.data.qpos[self._knife_qadr : self._knife_qadr + 3] = knife_pos
         if self._rot is None or not np.array_equal(self._rot, knife_rot):  # the reach sweeps keep one pose
             self._rot = np.array(knife_rot)
-            mujoco.mju_mat2Quat(self._quat, np.ascontiguousarray(knife_rot, dtype=float).reshape(-1))
+            self._quat = Rotation.from_matrix(knife_rot).as_quat(scalar_first=True)
         self.data.qpos[self._knife_qadr + 3 : self._knife_qadr + 7] = self._quat
         mujoco.mj_kinematics(self.model, self.data)
 
@@ -132,6 +133,7 @@ class PivotGeometryChecker:
         p2: np.ndarray,
         butt: np.ndarray,
         reach_grid: tuple[int, int, int] = REACH_GRID,
+        advance: bool = False,
     ) -> PivotGeometry:
         """Sweep the pivot from the pinch posture `qpos` (robot joints set, knife at its pose).
 
@@ -141,6 +143,8 @@ class PivotGeometryChecker:
             p1, p2: world contact points (ℓ through them).
             butt: the handle's end in the knife frame (to pick the sense that lifts it).
             reach_grid: samples of the reach check (`REACH_GRID`; `SEARCH_REACH_GRID` in a search).
+            advance: find ψ by conservative advancement (`_first_within`, the search) rather than
+                on the `PIVOT_STEP` grid (the fixed families; both bisect the touch).
         """
         self._set(qpos, knife_pos, knife_rot)
         clearance = {
@@ -161,8 +165,11 @@ class PivotGeometryChecker:
             return min((self._distance(g, self._handle), g) for g in self._obstacles)
 
         gap = lambda angle: nearest(angle)[0]  # noqa: E731
-        psi_near = _first_within(gap, PSI_TOLERANCE, speed, 0.0)
-        psi = _first_within(gap, 0.0, speed, psi_near) if np.isfinite(psi_near) else np.nan
+        if advance:
+            psi_near = _first_within(gap, PSI_TOLERANCE, speed, 0.0)
+            psi = _first_within(gap, 0.0, speed, psi_near) if np.isfinite(psi_near) else np.nan
+        else:
+            psi_near, psi = _on_grid(gap)
         stop = self.model.geom(nearest(psi)[1]).name if np.isfinite(psi) else ""
         reach = {}
         gap_palm, power_gap, tilt, in_palm = np.nan, np.nan, np.nan, None
@@ -208,6 +215,19 @@ class PivotGeometryChecker:
                     depth = -min(self._distance(g, self._handle) for g in geoms)
                     best = max(best, depth)
         return float(best)
+
+
+def _on_grid(gap) -> tuple[float, float]:
+    """(ψ_near, ψ) on the `PIVOT_STEP` grid, each bisected between two steps (NaN: not met)."""
+    psi, psi_near = np.nan, np.nan
+    for angle in np.arange(PIVOT_STEP, PSI_MAX + 1e-12, PIVOT_STEP):
+        g = gap(angle)
+        if np.isnan(psi_near) and g <= PSI_TOLERANCE:
+            psi_near = _crossing(lambda a: gap(a) - PSI_TOLERANCE, angle - PIVOT_STEP, angle)
+        if g <= 0.0:
+            psi = _crossing(gap, angle - PIVOT_STEP, angle)
+            break
+    return psi_near, psi
 
 
 def _first_within(gap, target: float, speed: float, start: float) -> float:
