@@ -2,12 +2,13 @@
 
 Phase 1 plans once, at the end of the settle, from the knife's pose K0 as vision sees it and the
 robot's posture. A cheap bound refuses first where no contacts on the handle leave a squeeze
-window worth attempting (`window_prospect`). The pinch is then searched (`pinch_search`: the
-design that leaves both phases the most margin) with its postures, the point it pivots about
-and its path (`pivot_point`, `pivot_path`), the squeeze window of that path (II-D) bounded by
-what the fingers' motors can press (`pinch_window`), and the squeeze inside it. The fixed pinch
-families of `grasp_plan` stay available (`PinchPlanSettings.pinch_families`), with their
-"cradle" fallback (`CRADLE_LOWERING_DEG`). A refusal (`GraspPlanError`, `SqueezeRefusal`) is a
+window worth attempting (`window_prospect`). The pinch is then taken from the fixed pinch
+families of `grasp_plan`, with their "cradle" fallback (`CRADLE_LOWERING_DEG`), or, where no
+pinch of theirs passes the kinematic checks, searched (`pinch_search`: the design that leaves
+both phases the most margin; `PinchPlanSettings.pinch_families`), with its postures, the point
+it pivots about and its path (`pivot_point`, `pivot_path`), the squeeze window of that path
+(II-D) bounded by what the fingers' motors can press (`pinch_window`), and the squeeze inside
+it. A refusal (`GraspPlanError`, `SqueezeRefusal`) is a
 verdict on the strategy, made before the robot moves.
 
 Everything here reads a model of the world (the compiled scene, the motors' map), never the
@@ -72,9 +73,11 @@ class PinchPlan:
 
 def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, settings: PinchPlanSettings,
                k_pos: np.ndarray, k_rot: np.ndarray, home_qpos: np.ndarray, arm_q: np.ndarray) -> PinchPlan:
-    """The pinch phase 1 attempts for a knife seen at (k_pos [m], k_rot): the searched pinch
-    (`pinch_search`, the default), or with fixed families the level pinch, or, where its window is
-    not `attemptable` and `settings.cradle_fallback`, the best cradle pinch if one is.
+    """The pinch phase 1 attempts for a knife seen at (k_pos [m], k_rot): the fixed families'
+    level pinch, or, where its window is not `attemptable` and `settings.cradle_fallback`, the
+    best cradle pinch if one is; where no fixed pinch passes the kinematic checks and
+    `settings.search_fallback`, the searched pinch (`pinch_search`); with `pinch_families`
+    (`SEARCH`,) the searched pinch alone.
 
     Args:
         motors: the robot's motors (their ranges bound the squeeze).
@@ -87,7 +90,8 @@ def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, se
             before any posture is solved (`window_prospect`, with `settings.window_first`), or the
             search's best pinch is held back by its window.
         GraspPlanError: no pinch passes the planner's kinematic checks (the search: the binding
-            margin of its best pinch is a kinematic one).
+            margin of its best pinch is a kinematic one); after a search, the message gives the
+            fixed families' failures, then the search's.
     """
     if settings.window_first:
         why = window_prospect(scene, params, settings, k_pos, k_rot)
