@@ -20,14 +20,15 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 from scipy.stats import qmc
 
 from knifegrip.geometry import Pinch
 from knifegrip.mechanics.contact_forces import ContactForceParams
 from knifegrip.mechanics.pinch_strength import PinchStrength
 from knifegrip.mechanics.squeeze_window import SqueezeWindow, choose_squeeze
-from knifegrip.planning.grasp_plan import (BEHIND_HEEL_CANDIDATES, PINCH_FAMILIES, GraspPlan, GraspPlanError,
-                                           cradle_pinch, level_pinch, palm_rotation_for, plan_grasp_in_families,
+from knifegrip.planning.grasp_plan import (BEHIND_HEEL_CANDIDATES, LINE_IN_PALM, PINCH_FAMILIES, POINT_IN_PALM,
+                                           GraspPlan, GraspPlanError, cradle_pinch, level_pinch, palm_rotation_for, plan_grasp_in_families,
                                            with_approach)
 from knifegrip.planning.pinch_design import DESIGN_BOUNDS, PinchDesign, design_pinch
 from knifegrip.planning.pinch_margins import MIN_WINDOW_RATIO
@@ -44,6 +45,13 @@ CRADLE_LOWERING_DEG: tuple[tuple[float, float], ...] = tuple(
     (spine, edge) for spine in (0.0, 4.0, 8.0) for edge in (4.0, 6.0, 8.0, 10.0))
 """(d_spine, d_edge) [deg]: how far down the handle's section the fixed families' cradle fallback
 moves the spine-side and edge-side contacts from the level pinch (`grasp_plan.cradle_pinch`)."""
+CRADLE_PALM_ROLLS_DEG: tuple[float, ...] = (0.0, -10.0, 10.0)
+"""Rolls of the "palm" family's palm about ℓ [deg] its cradle pinches are also planned at. Lowering
+the contacts on the handle's section turns the pinch line's normals; rolling the palm about ℓ is the
+other way to turn the hand about the handle, and moves where the pivot meets the palm (ψ) and the
+window with it. Steps of the cradle's own order (4-10 deg); the widest window decides among them.
+The chef at mu = 0.5: at no roll its palm cradles' windows are at most 1.11 wide (not attempted);
+at -10 deg, the spine at 0 and the edge 6 deg lower, 4.28-7.42 N at psi 30.7 deg."""
 BOUND_SLACK = 0.98
 """A window bound counts as worth planning from `BOUND_SLACK` × `MIN_WINDOW_RATIO` on: it covers
 the bound's sampling (`BOUND_SAMPLES`) and the shortest pivot's other timing, so that no pinch the
@@ -153,14 +161,16 @@ def cradle_fallback(scene: Scene, motors: ActuatorMap, params: ContactForceParam
     if scene.config.knife.handle.shape == "box":
         return None
     found: list[PinchPlan] = []
-    for spine, edge in CRADLE_LOWERING_DEG:
-        try:
-            candidate = plan_one_pinch(scene, motors, params, settings, k_pos, k_rot, home_qpos, arm_q,
-                                       cradle=(np.radians(spine), np.radians(edge)), approach=False)
-        except GraspPlanError:
-            continue
-        if attemptable(candidate.window):
-            found.append(candidate)
+    for rolled, family in _cradle_families(settings):
+        for spine, edge in CRADLE_LOWERING_DEG:
+            try:
+                candidate = plan_one_pinch(scene, motors, params, rolled, k_pos, k_rot, home_qpos, arm_q,
+                                           cradle=(np.radians(spine), np.radians(edge)), approach=False)
+            except GraspPlanError:
+                continue
+            if attemptable(candidate.window):
+                found.append(candidate if family is None else replace(candidate, plan=replace(candidate.plan,
+                                                                                               family=family)))
     # sorted() is stable: among equal widths the first pair, as max() would take
     for candidate in sorted(found, key=lambda c: (c.plan.family == "palm", c.window.f_max / c.window.f_min), reverse=True):
         try:
@@ -168,6 +178,21 @@ def cradle_fallback(scene: Scene, motors: ActuatorMap, params: ContactForceParam
         except GraspPlanError:
             continue
     return None
+
+
+def _cradle_families(settings: PinchPlanSettings) -> list[tuple[PinchPlanSettings, str | None]]:
+    """The settings the cradle fallback plans with, each with the family name its plans carry
+    (None: their own): `settings` itself, then the "palm" family at each other roll of
+    `CRADLE_PALM_ROLLS_DEG` where the settings plan the fixed families with "palm" among them."""
+    out: list[tuple[PinchPlanSettings, str | None]] = [(settings, None)]
+    if settings.plan_options is not None or "palm" not in settings.pinch_families:
+        return out
+    line = LINE_IN_PALM / np.linalg.norm(LINE_IN_PALM)
+    for roll in CRADLE_PALM_ROLLS_DEG:
+        if roll != 0.0:
+            point = Rotation.from_rotvec(line * np.radians(roll)).apply(POINT_IN_PALM)
+            out.append((replace(settings, plan_options={"point_in_palm": point}), "palm"))
+    return out
 
 
 def window_prospect(scene: Scene, params: ContactForceParams, settings: PinchPlanSettings, k_pos: np.ndarray,
