@@ -19,7 +19,7 @@ import knifegrip
 PACKAGE = Path(knifegrip.__file__).parent
 DECISIONS = {"enter", "control", "advance", "done", "target"}
 """The methods of a phase that choose what the robot does next."""
-WORLD = {"data", "truth", "log"}
+WORLD = {"data", "truth", "true_reading", "log"}
 """The episode's attributes that hold the simulation and the judge's view of it."""
 JUDGE_GATES = {("grasp_phases.py", "Lift", "done", "board_gap")}
 """Where a phase's end is the judge's verdict on the truth, not a control decision: the lift

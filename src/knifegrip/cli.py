@@ -81,7 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--knife", default=None,
                    help=f"a built-in knife ({', '.join(BUILTIN_KNIVES)}) or a knife file (.toml) (default chef)")
     _add_contact_flags(p)
-    p.add_argument("--seed", type=int, default=None, help="recorded in the report (the episode is deterministic)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the sensor models' noise (sensing.profile realistic); the episode is deterministic")
     p.add_argument("--phases", choices=("pivot", "settle", "grasp", "lift", "all"), default=None,
                    help="how far to run: settle (only let the knife settle), pivot (approach, pinch and pivot: phase 1), "
                         "grasp (phase 1 + phase 2 until the grasp is formed: wrap, cage, tighten and, where "

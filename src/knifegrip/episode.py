@@ -14,7 +14,8 @@ What a run writes into its directory::
     final_grasp.png   the final state from outputs.camera, unless outputs.html is false
     report.html       one self-contained page of all of the above, unless outputs.html is false
 
-Report keys: success, reason, failure_phase (the phase that ended a failed episode, "invariants"
+Report keys: success, reason, sensing (the sensor-model profile and, unless "ideal", its resolved
+numbers), failure_phase (the phase that ended a failed episode, "invariants"
 when phase 1 ran but failed the judge), phases [{name, success, t_start, t_end, reason}], metrics, knife,
 params, scenario, timing {wall_s (the episode, phase 2 included), sim_s, realtime_factor[, disturbance_wall_s, video_wall_s]}, versions
 (`versions()`, with the platform fingerprint), outputs,
@@ -32,6 +33,7 @@ import mujoco
 import numpy as np
 
 from knifegrip import __version__
+from knifegrip.control.sensor_models import SensorModelSettings
 from knifegrip.geometry import mass_properties
 from knifegrip.phases.machine import TickObserver
 from knifegrip.phases.observers import fan_out
@@ -85,9 +87,11 @@ def run_scenario(scenario: Scenario, out: Path | None = None, *, observer: TickO
               "squeeze_N": scenario.squeeze_N, "phases": scenario.phases}
     with RunOutputs(built.model, out, scenario.outputs, view_speed=view_speed) as outputs:
         if scenario.phases == "settle":
-            report, log, meta = _settle_report(built, params, outputs.observer), None, None
+            settle = _settle_report(built, params, outputs.observer, scenario.sensing.to_settings(), scenario.seed)
+            report, log, meta = settle, None, None
         else:
             report, log, meta = _pivot_report(built, scenario, params, fan_out(observer, outputs.observer), workers)
+        report["sensing"] = scenario.sensing.to_settings().resolved()
         report["scenario"] = scenario.model_dump(mode="json")
         report["versions"] = versions()
         report["outputs"] = ["report.json", "scenario.toml", "scene.xml"]
@@ -220,13 +224,14 @@ PHASE2_METRICS = ("grasp_type", "power_grasp_links", "phase2_knife_motion_m", "p
 """Phase-2 results copied from `report["phase2"]` into `report["metrics"]` (the names of issue 4)."""
 
 
-def _settle_report(built: Scene, params: dict, observer: TickObserver | None) -> dict:
+def _settle_report(built: Scene, params: dict, observer: TickObserver | None,
+                   sensing: SensorModelSettings | None = None, seed: int = 0) -> dict:
     from knifegrip.phases.settle import hold_and_settle  # noqa: PLC0415
     from knifegrip.control.wiring import wire  # noqa: PLC0415
 
     start = time.perf_counter()
     data = built.make_data()
-    settle = hold_and_settle(built, data, wire(built), duration=0.5, observer=observer)
+    settle = hold_and_settle(built, data, wire(built, sensing, seed), duration=0.5, observer=observer)
     wall = time.perf_counter() - start
     below = float(built.model.body_subtreemass[built.model.body("ft_sensor").id])
     weight = below * float(np.linalg.norm(built.model.opt.gravity))

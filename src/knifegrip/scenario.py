@@ -39,6 +39,7 @@ from knifegrip.scenario_sections import (
     PivotScenario,
     Positive,
     Section,
+    SensingScenario,
     TimingScenario,
     domain_check,
 )
@@ -78,13 +79,15 @@ class Scenario(Section):
     disturbance: bool = True
     """With phases = "all" and a held knife: the disturbance test after the hold (issue 4, step 8)."""
     seed: Annotated[int, Field(ge=0)] = 0
-    """Recorded with the results (the episode is deterministic)."""
+    """Seed of the sensor models' noise (`sensing`; the ideal profile draws none). The episode is
+    deterministic: the same seed gives the same episode."""
     timing: TimingScenario = TimingScenario()
     arm: ArmScenario = ArmScenario()
     fingers: FingerScenario = FingerScenario()
     pivot: PivotScenario = PivotScenario()
     grasp: GraspScenario = GraspScenario()
     limits: LimitsScenario = LimitsScenario()
+    sensing: SensingScenario = SensingScenario()
     outputs: OutputsScenario = OutputsScenario()
 
     @field_validator("knife")
@@ -122,7 +125,7 @@ class Scenario(Section):
                              steer_ki_min=self.pivot.steer_ki_min, seat_deg=self.pivot.seat_deg,
                              pinch_families=PINCH_ORDER[self.pivot.pinch_family],
                              timing=self.timing.to_timing(), finger_gains=self.fingers.to_gains(),
-                             arm=self.arm.to_config())
+                             arm=self.arm.to_config(), sensing=self.sensing.to_settings(), seed=self.seed)
 
 
 def _check_on_board(s: Scenario, board: BoardGeometry = BoardGeometry()) -> None:
@@ -152,7 +155,8 @@ def _check_on_board(s: Scenario, board: BoardGeometry = BoardGeometry()) -> None
 
 _SECTIONS: dict[str, type[BaseModel]] = {
     "timing": TimingScenario, "arm": ArmScenario, "fingers": FingerScenario,
-    "pivot": PivotScenario, "grasp": GraspScenario, "limits": LimitsScenario, "outputs": OutputsScenario,
+    "pivot": PivotScenario, "grasp": GraspScenario, "limits": LimitsScenario, "sensing": SensingScenario,
+    "outputs": OutputsScenario,
 }
 
 

@@ -1,4 +1,4 @@
-"""The sections of a scenario: timing, arm, fingers, pivot, grasp, limits and outputs.
+"""The sections of a scenario: timing, arm, fingers, pivot, grasp, limits, sensing and outputs.
 
 Each section is a strict, frozen, validated part of `knifegrip.scenario.Scenario` whose defaults
 are the library's own (the simulation's dataclasses), with what the simulation takes from it
@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from knifegrip.control.arm_controller import ArmControllerConfig
 from knifegrip.control.finger_controller import FingerGains
+from knifegrip.control.sensor_models import BOUNDS, SensorModelSettings
 from knifegrip.errors import ParameterError
 from knifegrip.phases.grasp_settings import GraspSettings
 from knifegrip.phases.pivot_settings import PivotSettings, PivotTiming
@@ -28,6 +29,7 @@ from knifegrip.world.scene import Camera
 _TIMING, _FINGERS, _ARM = PivotTiming(), FingerGains(), ArmControllerConfig()
 _PIVOT, _LIMITS = PivotSettings(), PivotLimits()
 _GRASP, _GRASP_LIMITS = GraspSettings(), GraspLimits()
+_SENSING = SensorModelSettings()
 
 Positive = Annotated[float, Field(gt=0)]
 Seconds = Annotated[float, Field(gt=0, le=60.0)]
@@ -230,6 +232,49 @@ class LimitsScenario(Section):
         return GraspLimits(**{f.name: getattr(self, f.name) for f in fields(GraspLimits)})
 
 
+class SensingScenario(Section):
+    """The sensor models between the simulation and the controllers (`SensorModelSettings`,
+    `knifegrip.control.sensor_models`: every default's source is documented there). "ideal":
+    exact sensing (the other keys unused); "realistic": each channel whose switch is on is
+    modelled with these numbers. Ranges are the model's own (`BOUNDS`)."""
+
+    profile: Literal["ideal", "realistic"] = _SENSING.profile
+    vision: bool = _SENSING.vision
+    """Model the knife's vision (rate, latency, noise, estimated twist)."""
+    ft: bool = _SENSING.ft
+    """Model the F/T sensor (noise, bias, low-pass)."""
+    encoders: bool = _SENSING.encoders
+    """Quantise the joint encoders."""
+    tactile: bool = _SENSING.tactile
+    """Model the tactile sensing (threshold, noise, rate)."""
+    vision_rate_hz: float = _SENSING.vision_rate_hz
+    vision_latency_s: float = _SENSING.vision_latency_s
+    vision_pos_noise_m: float = _SENSING.vision_pos_noise_m
+    vision_rot_noise_deg: float = _SENSING.vision_rot_noise_deg
+    vision_twist_cutoff_hz: float = _SENSING.vision_twist_cutoff_hz
+    """0: the raw finite-difference twist."""
+    ft_force_noise_N: float = _SENSING.ft_force_noise_N
+    ft_torque_noise_Nm: float = _SENSING.ft_torque_noise_Nm
+    ft_force_bias_N: float = _SENSING.ft_force_bias_N
+    ft_torque_bias_Nm: float = _SENSING.ft_torque_bias_Nm
+    ft_cutoff_hz: float = _SENSING.ft_cutoff_hz
+    hand_encoder_step_deg: float = _SENSING.hand_encoder_step_deg
+    arm_encoder_step_rad: float = _SENSING.arm_encoder_step_rad
+    """0: exact."""
+    tactile_threshold_N: float = _SENSING.tactile_threshold_N
+    tactile_noise_rel: float = _SENSING.tactile_noise_rel
+    tactile_point_noise_m: float = _SENSING.tactile_point_noise_m
+    tactile_rate_hz: float = _SENSING.tactile_rate_hz
+
+    @model_validator(mode="after")
+    def _model_accepts(self) -> SensingScenario:
+        domain_check(self.to_settings, keys=tuple(BOUNDS))
+        return self
+
+    def to_settings(self) -> SensorModelSettings:
+        return SensorModelSettings(**self.model_dump())
+
+
 class OutputsScenario(Section):
     """What a run writes besides report.json, timeseries.npz, scene.xml and scenario.toml.
 
@@ -258,6 +303,7 @@ __all__ = [
     "Positive",
     "Seconds",
     "Section",
+    "SensingScenario",
     "TimingScenario",
     "domain_check",
 ]

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import mujoco
 import numpy as np
@@ -19,6 +19,16 @@ import numpy as np
 from knifegrip import jit
 from knifegrip.geometry.fixed_order import mat3_vec, quat_to_mat
 from knifegrip.world.contact_sums import ON_GEOM, SUM_COLUMNS, contact_frame_forces, contact_sums
+
+
+class SensorModelLike(Protocol):
+    """What `Sensors` asks of a sensor model (`knifegrip.control.sensor_models.SensorModel`)."""
+
+    def apply(self, reading: Reading) -> Reading: ...
+
+    def state(self) -> tuple: ...
+
+    def set_state(self, state: tuple) -> None: ...
 
 
 class JointIndex(NamedTuple):
@@ -126,9 +136,18 @@ class Sensors:
     are the reading's fields: the state copies, the knife's rotation and angular velocity, and
     the tactile loop over the contacts."""
 
-    def __init__(self, model: mujoco.MjModel, layout: SensorLayout) -> None:
+    def __init__(self, model: mujoco.MjModel, layout: SensorLayout, sensor_model: SensorModelLike | None = None) -> None:
+        """`sensor_model`: turns each ideal reading into the sensed one
+        (`knifegrip.control.sensor_models`); None: the ideal reading is the sensed one."""
         self._model = model
         self._layout = layout
+        self.sensor_model = sensor_model
+        self.true_reading: Reading | None = None
+        """The ideal reading of the last `read` (the judge's and the log's; the same object as
+        the sensed one without a sensor model). Controllers never read it."""
+        self.model_state_before: tuple | None = None
+        """The sensor model's state before the last `read` (None without a model): restoring it
+        and reading the same simulation state again repeats that reading bit for bit."""
         n = len(layout.tactile_geoms)
         self._n = n
         slot = np.full(model.ngeom, -1, dtype=int)
@@ -164,7 +183,22 @@ class Sensors:
         return self._layout
 
     def read(self, data: mujoco.MjData) -> Reading:
-        """Sample all sensors from `data` (after `mj_step`/`mj_forward`)."""
+        """Sample all sensors from `data` (after `mj_step`/`mj_forward`): the sensed reading
+        (the ideal one through the sensor model, if any; the ideal one is `true_reading`)."""
+        reading = self.read_ideal(data)
+        self.true_reading = reading
+        if self.sensor_model is None:
+            return reading
+        self.model_state_before = self.sensor_model.state()
+        return self.sensor_model.apply(reading)
+
+    def restore_model(self, state: tuple | None) -> None:
+        """The sensor model back to `state` (`model_state_before` of some read); nothing without a model."""
+        if self.sensor_model is not None and state is not None:
+            self.sensor_model.set_state(state)
+
+    def read_ideal(self, data: mujoco.MjData) -> Reading:
+        """The exact reading of `data` (no sensor model)."""
         # Encoders and vision sample the state at data.time, i.e. after the last step
         # (qpos, qvel); the F/T sensor and the tactile contacts were evaluated inside that
         # step, at its start: they lag by one physics step (2 ms), like a real sensor bus.

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from knifegrip.control.robot_model import RobotModel
 from knifegrip.control.sensing import SensorLayout, Sensors
+from knifegrip.control.sensor_models import SensorModelSettings, build_model
 from knifegrip.world.motors import ActuatorMap
 from knifegrip.world.scene import FORCE_SENSOR, KNIFE_BODY, TORQUE_SENSOR, Scene
 from knifegrip.world.shadow_hand import COUPLED_JOINTS, HAND_JOINTS, hand_collision_geoms
@@ -26,8 +27,10 @@ class Wiring:
     actuators: ActuatorMap
 
 
-def wire(scene: Scene) -> Wiring:
-    """Sensors, private robot model and actuator map for `scene`."""
+def wire(scene: Scene, sensing: SensorModelSettings | None = None, seed: int = 0) -> Wiring:
+    """Sensors, private robot model and actuator map for `scene`; `sensing`: the sensor models
+    (`knifegrip.control.sensor_models`; None or the ideal profile: exact sensing, no model),
+    their generator seeded with `seed`."""
     model = scene.model
     layout = SensorLayout.from_model(
         model,
@@ -39,7 +42,7 @@ def wire(scene: Scene) -> Wiring:
         tactile_geoms=hand_collision_geoms(model),
     )
     return Wiring(
-        sensors=Sensors(model, layout),
+        sensors=Sensors(model, layout, None if sensing is None else build_model(sensing, seed)),
         robot=RobotModel(model, layout),
         actuators=ActuatorMap.from_model(
             model, arm_joints=UR10_JOINTS, hand_joints=HAND_JOINTS, coupled=COUPLED_JOINTS

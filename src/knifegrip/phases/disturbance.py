@@ -84,7 +84,7 @@ def survives(ep: GraspEpisode, snap: tuple, direction: str, magnitude: float, se
     for _ in range(round(s.recover / dt)):
         ep.tick("hold_present", target)
     moved, turned = ep.drift_in_palm(ref_p, ref_R)
-    touching = bool(ep.reading.tactile_normal_force.sum() > 0.0)
+    touching = bool(ep.true_reading.tactile_normal_force.sum() > 0.0)  # the judge's: exact
     unstable = warning_count(ep.data) != warned or float(ep.data.time) < t0
     ep.log.n, ep.observer = n0, observer
     ep.restore(snap)

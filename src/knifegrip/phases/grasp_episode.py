@@ -154,6 +154,8 @@ class GraspEpisode:
         reading = self.sensors.read(self.data)
         self.robot.update(reading)
         self.reading = reading
+        self.true_reading = self.sensors.true_reading
+        """The exact reading (the log's and the judge's; the controllers read `reading`)."""
         return reading
 
     @property
@@ -350,7 +352,7 @@ class GraspEpisode:
 
     def _finish(self, phase: str) -> None:
         """The tick's log row and saved state, the observer, the step and the next reading."""
-        reading, log = self.reading, self.log
+        reading, log = self.true_reading, self.log
         k = log.n
         if k >= len(log.t):
             log.grow(len(log.t))
@@ -380,7 +382,8 @@ class GraspEpisode:
 
     def phase_ended(self, record: PhaseRecord) -> None:
         """The knife's sensed pose the phase ended on, and whether MuJoCo had warned by then."""
-        self.log.phase_end_knife[record.name] = (self.reading.knife_pos.copy(), self.reading.knife_rot.copy())
+        self.log.phase_end_knife[record.name] = (self.true_reading.knife_pos.copy(),
+                                                 self.true_reading.knife_rot.copy())
         notes = self.notes
         if notes.first_warned_phase is None and warning_count(self.data) != notes.warnings_at_start:
             notes.first_warned_phase = record.name
@@ -388,9 +391,10 @@ class GraspEpisode:
     # -- state save / restore (simulation and controllers) ------------------------------------
     def snapshot(self) -> tuple:
         """The episode now: the state before the last mj_step (restored by stepping it again, so
-        the sensors and contacts are the ones that step left, not those of a fresh mj_forward)
-        and the controllers' and the episode's own state."""
-        state = self._pre_step.copy()
+        the sensors and contacts are the ones that step left, not those of a fresh mj_forward),
+        the sensor model's state before the last reading (so that reading repeats), and the
+        controllers' and the episode's own state."""
+        state = (self._pre_step.copy(), self.sensors.model_state_before)
         ctrl_state = [_attrs(o) for o in (self.pinch, self.arm)]
         mine = (self.palm_target, self.hand_mode, self.joint_ref.copy(), self.pinch.hold_ref.copy(),
                 self.joint_kp.copy())
@@ -398,8 +402,9 @@ class GraspEpisode:
 
     def restore(self, snap: tuple) -> None:
         """Back to the episode of `snapshot` (`snap`), bit for bit."""
-        state, ctrl_state, mine = snap
+        (state, sensing), ctrl_state, mine = snap
         mujoco.mj_setState(self.model, self.data, state, self._spec)
+        self.sensors.restore_model(sensing)
         mujoco.mj_step(self.model, self.data)
         self._pre_step[:] = state
         for o, saved in zip((self.pinch, self.arm), ctrl_state):

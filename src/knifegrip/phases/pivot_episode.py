@@ -46,7 +46,7 @@ class PivotEpisode:
         self.scene, self.settings, self.observer = scene, settings, observer
         self.model = model = scene.model
         self.data = scene.make_data()
-        self.wiring = wiring = wire(scene)
+        self.wiring = wiring = wire(scene, settings.sensing, settings.seed)
         self.sensors, self.robot = wiring.sensors, wiring.robot
         self.spec = spec = scene.config.knife
         self.mass = mass_properties(spec)
@@ -118,6 +118,8 @@ class PivotEpisode:
     def sense(self) -> None:
         """The next tick's reading, and the robot model updated to it."""
         self.reading = self.sensors.read(self.data)
+        self.true_reading = self.sensors.true_reading
+        """The exact reading (the log's; the controllers read `reading`)."""
         self.robot.update(self.reading)
 
     def palm_pose(self) -> tuple[np.ndarray, np.ndarray]:
@@ -131,7 +133,7 @@ class PivotEpisode:
     def end_tick(self, phase: Phase, ran: Phase) -> None:
         """This tick's torques to the motors, its log row (truth for the judge; the controllers
         never read it), the observer, the step and the next reading."""
-        data, log, reading, tick = self.data, self.log, self.reading, self.tick
+        data, log, reading, tick = self.data, self.log, self.true_reading, self.tick
         ctrl, sat = self.wiring.actuators.ctrl(self.arm_tau, self.hand_tau)
         data.ctrl[:] = ctrl
         forces = self.truth.forces(data)

@@ -8,6 +8,7 @@ from typing import Any
 
 from knifegrip.control.arm_controller import ArmControllerConfig
 from knifegrip.control.finger_controller import FingerGains
+from knifegrip.control.sensor_models import SensorModelSettings
 from knifegrip.planning.pinch_plan import PinchPlanSettings
 
 SEARCH_EXTRA_DEG = 2.5
@@ -61,6 +62,10 @@ class PivotSettings:
     timing: PivotTiming = field(default_factory=PivotTiming)
     finger_gains: FingerGains = field(default_factory=FingerGains)
     arm: ArmControllerConfig = field(default_factory=ArmControllerConfig)
+    sensing: SensorModelSettings = field(default_factory=SensorModelSettings)
+    """The sensor models between the simulation and the controllers (default: ideal, exact)."""
+    seed: int = 0
+    """Seed of the sensor models' generator (unused by the ideal profile)."""
     kappa: float = 0.8
     """Friction margin of the desired forces (μ_eff = κ μ)."""
     steer_kp: float = 0.0
