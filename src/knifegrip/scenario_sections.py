@@ -253,6 +253,10 @@ class SensingScenario(Section):
     vision_rot_noise_deg: float = _SENSING.vision_rot_noise_deg
     vision_twist_cutoff_hz: float = _SENSING.vision_twist_cutoff_hz
     """0: the raw finite-difference twist."""
+    vision_extrapolate: bool = _SENSING.vision_extrapolate
+    """Carry the delivered pose forward to now with the estimated twist (latency compensation)."""
+    vision_tracker_alpha: float = _SENSING.vision_tracker_alpha
+    """Gain of an alpha-beta tracker on the delivered poses (0: none)."""
     ft_force_noise_N: float = _SENSING.ft_force_noise_N
     ft_torque_noise_Nm: float = _SENSING.ft_torque_noise_Nm
     ft_force_bias_N: float = _SENSING.ft_force_bias_N
@@ -264,6 +268,8 @@ class SensingScenario(Section):
     tactile_threshold_N: float = _SENSING.tactile_threshold_N
     tactile_noise_rel: float = _SENSING.tactile_noise_rel
     tactile_point_noise_m: float = _SENSING.tactile_point_noise_m
+    tactile_point_cutoff_hz: float = _SENSING.tactile_point_cutoff_hz
+    """0: no smoothing of the felt points."""
     tactile_rate_hz: float = _SENSING.tactile_rate_hz
 
     @model_validator(mode="after")

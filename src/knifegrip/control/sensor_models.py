@@ -41,11 +41,7 @@ RealSense D435 at 30 fps in its default depth mode). Assumption of a standard ca
 of this cell's own."""
 VISION_LATENCY_S = 0.040
 """Capture-to-delivery latency of a pose [s]: exposure, transfer and a pose estimator, an
-assumption of the order reported for RGB-D tracking pipelines (tens of ms). Not compensated by
-extrapolating with the estimated twist: the knife moves slowly in this task (the pivot turns a few
-degrees in seconds; a point 0.2 m from the pivot moves ~4 mm/s, so 40 ms lag ~0.15 mm), while a
-finite-difference velocity from 30 Hz poses with 1 mm noise has ~40 mm/s of noise, i.e. ~1.7 mm
-of extrapolation noise: compensation would add more error than it removes."""
+assumption of the order reported for RGB-D tracking pipelines (tens of ms)."""
 VISION_POS_NOISE_M = 0.001
 """Standard deviation of each coordinate of the delivered position [m]: 1 mm, an assumption of
 a good marker-less tracker at ~0.5 m (RGB-D depth error at that range is of this order)."""
@@ -53,9 +49,21 @@ VISION_ROT_NOISE_DEG = 1.0
 """Standard deviation of each component of the orientation noise's rotation vector [deg]:
 assumption, of the same quality as the position noise over a knife's ~0.1 m features."""
 VISION_TWIST_CUTOFF_HZ = 0.0
-"""Cutoff of the first-order low-pass on the estimated twist [Hz]; 0: the raw finite difference.
-No controller reads the twist today (only the log did, and it now logs the truth), so the raw
-estimate is kept: a filter would only be tuning."""
+"""Cutoff of the first-order low-pass on the estimated twist [Hz]; 0: the raw finite difference."""
+VISION_TRACKER_ALPHA = 0.2
+"""Position gain α of an alpha-beta tracker on the delivered poses (β = α²/(2 − α), the
+Benedict-Bordner pair; it follows a constant velocity without lag and passes ~0.4 of the
+frames' noise at α = 0.2); 0: no tracker, each frame as measured and the twist by finite
+difference of consecutive frames. A processing choice, not a sensor property: α = 0.2 averages
+about five frames (~0.17 s at 30 Hz), shorter than the settle (0.3 s) K0 is taken after."""
+VISION_EXTRAPOLATE = True
+"""Whether the delivered pose is carried forward from its capture to the reading's time with the
+estimated twist (latency compensation). The pivot turns the knife by ~25° in ~4 s, so a point
+0.2 m out moves ~20 mm/s and the 40 ms latency plus the 30 Hz hold put it ~1.5 mm behind:
+measured on the chef with noise-free vision, the lag alone fails phase 1 (pivot angle error
+2.8°, the handle never touches the hand) and extrapolation restores it (0.21°, slip 1.6 mm).
+With a raw finite-difference twist (no tracker) the extrapolation amplifies the frames' noise
+(~40 mm/s of velocity noise from 1 mm at 30 Hz), hence the tracker above."""
 FT_FORCE_NOISE_N = 0.1
 """Standard deviation of each force component before the filter [N]: of the order of the
 resolution ATI states for mid-size F/T sensors (e.g. Mini45: 1/16 N; Gamma: 1/40 N), rounded up
@@ -90,6 +98,13 @@ TACTILE_NOISE_REL = 0.05
 TACTILE_POINT_NOISE_M = 0.002
 """Standard deviation of each coordinate of a felt contact point [m]: 2 mm, assumption of the
 spatial resolution of a taxel array or an electrode-based fingertip."""
+TACTILE_POINT_CUTOFF_HZ = 5.0
+"""Cutoff of a first-order low-pass on each felt contact point while the contact lasts [Hz]
+(the sensor's own smoothing of its centroid); 0: none, each sample's point as felt. The pivot
+re-plans its turning line through the two pinch points the pads feel; from one raw sample, 2 mm
+of point noise over a ~20 mm pinch tilts that line by degrees (measured, chef: point slip 8.1 mm,
+limit 5). At 5 Hz (time constant 32 ms, the point moves on the pad by well under a millimetre
+in that time) the noise left is ~0.18 of the raw; measured: slip 4.3 mm, angle error 0.0°."""
 TACTILE_RATE_HZ = 500.0
 """Tactile sampling rate [Hz]: assumption that the hand's tactile data arrive with its joint data
 in each frame of its bus, i.e. every 2 ms control tick."""
@@ -118,6 +133,8 @@ class SensorModelSettings:
     vision_pos_noise_m: float = VISION_POS_NOISE_M
     vision_rot_noise_deg: float = VISION_ROT_NOISE_DEG
     vision_twist_cutoff_hz: float = VISION_TWIST_CUTOFF_HZ
+    vision_extrapolate: bool = VISION_EXTRAPOLATE
+    vision_tracker_alpha: float = VISION_TRACKER_ALPHA
     ft_force_noise_N: float = FT_FORCE_NOISE_N
     ft_torque_noise_Nm: float = FT_TORQUE_NOISE_NM
     ft_force_bias_N: float = FT_FORCE_BIAS_N
@@ -128,6 +145,7 @@ class SensorModelSettings:
     tactile_threshold_N: float = TACTILE_THRESHOLD_N
     tactile_noise_rel: float = TACTILE_NOISE_REL
     tactile_point_noise_m: float = TACTILE_POINT_NOISE_M
+    tactile_point_cutoff_hz: float = TACTILE_POINT_CUTOFF_HZ
     tactile_rate_hz: float = TACTILE_RATE_HZ
 
     def __post_init__(self) -> None:
@@ -158,6 +176,7 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "vision_pos_noise_m": (0.0, 0.05, False),
     "vision_rot_noise_deg": (0.0, 30.0, False),
     "vision_twist_cutoff_hz": (0.0, 1000.0, False),
+    "vision_tracker_alpha": (0.0, 1.0, False),
     "ft_force_noise_N": (0.0, 10.0, False),
     "ft_torque_noise_Nm": (0.0, 1.0, False),
     "ft_force_bias_N": (0.0, 10.0, False),
@@ -168,6 +187,7 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "tactile_threshold_N": (0.0, 5.0, False),
     "tactile_noise_rel": (0.0, 1.0, False),
     "tactile_point_noise_m": (0.0, 0.02, False),
+    "tactile_point_cutoff_hz": (0.0, 1000.0, False),
     "tactile_rate_hz": (0.0, 10000.0, True),
 }
 """Per number: (low, high, whether low is excluded): physical ranges, not tuning."""
@@ -300,13 +320,25 @@ class SensorModel:
         while v.queue and v.queue[0][0] <= t + EPS_S:
             _, captured, pos, rot = v.queue.popleft()
             self._deliver(captured, pos, rot)
-        return {"knife_pos": v.pos, "knife_rot": v.rot, "knife_lin_vel": v.lin, "knife_ang_vel": v.ang}
+        pos, rot = v.pos, v.rot
+        if s.vision_extrapolate:  # carried forward from its capture to now with the estimated twist
+            h = t - v.captured
+            pos, rot = pos + h * v.lin, rotvec_to_mat(h * v.ang) @ rot
+        return {"knife_pos": pos, "knife_rot": rot, "knife_lin_vel": v.lin, "knife_ang_vel": v.ang}
 
     def _deliver(self, captured: float, pos: np.ndarray, rot: np.ndarray) -> None:
         """A new delivered frame: the twist from it and the previous one (finite difference in
         world coordinates, low-passed when a cutoff is set)."""
         s, v = self.settings, self._vision
         h = captured - v.captured
+        alpha = s.vision_tracker_alpha
+        if h > EPS_S and alpha > 0.0:  # alpha-beta: predict with the twist, correct by the residual
+            beta = alpha * alpha / (2.0 - alpha)
+            pred_pos, pred_rot = v.pos + h * v.lin, rotvec_to_mat(h * v.ang) @ v.rot
+            r_pos, r_rot = pos - pred_pos, mat_to_rotvec(rot @ pred_rot.T)
+            v.lin, v.ang = v.lin + (beta / h) * r_pos, v.ang + (beta / h) * r_rot
+            v.pos, v.rot, v.captured = pred_pos + alpha * r_pos, rotvec_to_mat(alpha * r_rot) @ pred_rot, captured
+            return
         if h > EPS_S:
             lin = (pos - v.pos) / h
             ang = mat_to_rotvec(rot @ v.rot.T) / h
@@ -333,7 +365,13 @@ class SensorModel:
             period = 1.0 / s.tactile_rate_hz
             self._tactile_next = (r.time + period if self._tactile_next == -math.inf
                                   else max(self._tactile_next + period, r.time + EPS_S))
-            self._tactile = feel(r.tactile_force, r.tactile_point, r.tactile_normal_force, s, self.rng)
+            sample = feel(r.tactile_force, r.tactile_point, r.tactile_normal_force, s, self.rng)
+            if s.tactile_point_cutoff_hz > 0.0 and self._tactile is not None:
+                a = low_pass_gain(s.tactile_point_cutoff_hz, period)
+                before, point = self._tactile[1], sample[1]
+                held = np.isfinite(before[:, 0]) & np.isfinite(point[:, 0])  # contacts that last
+                point[held] = before[held] + a * (point[held] - before[held])
+            self._tactile = sample
         force, point, normal = self._tactile
         return {"tactile_force": force, "tactile_point": point, "tactile_normal_force": normal}
 
@@ -372,13 +410,16 @@ __all__ = [
     "PROFILES",
     "SETTING_NAMES",
     "TACTILE_NOISE_REL",
+    "TACTILE_POINT_CUTOFF_HZ",
     "TACTILE_POINT_NOISE_M",
     "TACTILE_RATE_HZ",
     "TACTILE_THRESHOLD_N",
+    "VISION_EXTRAPOLATE",
     "VISION_LATENCY_S",
     "VISION_POS_NOISE_M",
     "VISION_RATE_HZ",
     "VISION_ROT_NOISE_DEG",
+    "VISION_TRACKER_ALPHA",
     "VISION_TWIST_CUTOFF_HZ",
     "SensorModel",
     "SensorModelSettings",
