@@ -50,20 +50,21 @@ VISION_ROT_NOISE_DEG = 1.0
 assumption, of the same quality as the position noise over a knife's ~0.1 m features."""
 VISION_TWIST_CUTOFF_HZ = 0.0
 """Cutoff of the first-order low-pass on the estimated twist [Hz]; 0: the raw finite difference."""
-VISION_TRACKER_ALPHA = 0.2
-"""Position gain α of an alpha-beta tracker on the delivered poses (β = α²/(2 − α), the
-Benedict-Bordner pair; it follows a constant velocity without lag and passes ~0.4 of the
-frames' noise at α = 0.2); 0: no tracker, each frame as measured and the twist by finite
-difference of consecutive frames. A processing choice, not a sensor property: α = 0.2 averages
-about five frames (~0.17 s at 30 Hz), shorter than the settle (0.3 s) K0 is taken after."""
-VISION_EXTRAPOLATE = True
+VISION_TRACKER_ALPHA = 0.0
+"""Position gain α of an optional alpha-beta tracker on the delivered poses (β = α²/(2 − α), the
+Benedict-Bordner pair: it follows a constant velocity without lag; at α = 0.2 it passes ~0.4 of
+the frames' noise); 0 (default): no tracker, each frame as measured and the twist by finite
+difference of consecutive frames. Off by default: measured at α = 0.2 with noise-free frames it
+lags the pivot's accelerations and fails phase 1 on all seven knives (docs/sensing.md)."""
+VISION_EXTRAPOLATE = False
 """Whether the delivered pose is carried forward from its capture to the reading's time with the
 estimated twist (latency compensation). The pivot turns the knife by ~25° in ~4 s, so a point
-0.2 m out moves ~20 mm/s and the 40 ms latency plus the 30 Hz hold put it ~1.5 mm behind:
-measured on the chef with noise-free vision, the lag alone fails phase 1 (pivot angle error
-2.8°, the handle never touches the hand) and extrapolation restores it (0.21°, slip 1.6 mm).
-With a raw finite-difference twist (no tracker) the extrapolation amplifies the frames' noise
-(~40 mm/s of velocity noise from 1 mm at 30 Hz), hence the tracker above."""
+0.2 m out moves ~20 mm/s and the 40 ms latency plus the 30 Hz hold put it ~1.5 mm behind.
+Measured with noise-free frames: the lag alone fails phase 1 on all seven knives and the
+extrapolation with the finite-difference twist restores all seven. Off by default because with
+the default noise it does harm: the finite difference of 1 mm / 1° frames at 30 Hz has ~40 mm/s
+of velocity noise, ~3 mm once carried over the ~70 ms a frame is old at most (measured: the
+knife moves 4.5-10 mm before the pivot instead of 2.9-8.7 mm)."""
 FT_FORCE_NOISE_N = 0.1
 """Standard deviation of each force component before the filter [N]: of the order of the
 resolution ATI states for mid-size F/T sensors (e.g. Mini45: 1/16 N; Gamma: 1/40 N), rounded up
