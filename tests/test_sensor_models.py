@@ -236,3 +236,24 @@ def test_the_realistic_chef_runs_phase_1_and_reports_its_sensors() -> None:
     assert isinstance(report["success"], bool) and report["reason"]
     again = run_scenario(s, None)
     assert {k: v for k, v in again.items() if k != "timing"} == {k: v for k, v in report.items() if k != "timing"}
+
+
+def test_a_disturbance_trial_with_realistic_sensors_restores_the_sensed_state_bit_for_bit() -> None:
+    """The snapshot saves the sensor model's state too: the reading after a restore is the one
+    the snapshot was taken on, and a trial repeats exactly (cleaver, every channel but vision
+    realistic: its phase 1 passes, docs/sensing.md)."""
+    from knifegrip.phases.disturbance import DisturbanceSettings, survives  # noqa: PLC0415
+    from knifegrip.phases.grasp_run import run_power_grasp  # noqa: PLC0415
+    from knifegrip.phases.pivot_run import run_pivot  # noqa: PLC0415
+
+    s = override(Scenario(), {"knife": "cleaver", "sensing.profile": "realistic", "sensing.vision": False})
+    scene = compile_scene(s.scene_config())
+    pivot = run_pivot(scene, s.pivot_settings())
+    assert pivot.success, pivot.reason
+    ep = run_power_grasp(scene, pivot, s.grasp.to_settings(), stop_after="grasp").episode
+    assert ep.sensors.sensor_model is not None
+    snap, reading = ep.snapshot(), ep.reading
+    first = survives(ep, snap, "-z_N", 1.0, DisturbanceSettings())
+    for name in reading.__dataclass_fields__:
+        np.testing.assert_array_equal(getattr(ep.reading, name), getattr(reading, name), err_msg=name)
+    assert survives(ep, snap, "-z_N", 1.0, DisturbanceSettings()) == first
