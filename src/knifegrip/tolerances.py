@@ -91,8 +91,8 @@ EPISODE_TOLERANCES: dict[str, Tolerance] = {
                                         "2 x 0.113 mm, rounded up"),
     "metrics.tip_lift_max_m": Tolerance(abs=2e-4, unit="m", doc=f"{_SPREAD}: 0.045 / 0.086 mm; 2 x 0.086 mm, "
                                         "rounded up"),
-    "metrics.f0_min_N": Tolerance(abs=9e-4, unit="N", doc=f"{_SPREAD}: 2.3e-4 / 4.0e-4 N (all runs 4.3e-4 N, of "
-                                  "0.273 N); 2 x 4.3e-4 N, rounded up"),
+    "metrics.f0_min_N": Tolerance(abs=2e-3, unit="N", doc=f"{_SPREAD}: 3.3e-4 / 5.9e-4 N (all runs 5.9e-4 N, of "
+                                  "0.272 N, with the sparse-Jacobian physics); 2 x 5.9e-4 N, rounded up"),
     "metrics.board_contact_lost_s": Tolerance(doc="0 s in every run: the point never lost the board"),
     "metrics.f0_min_hold_N": Tolerance(doc="0 N in every run: the point leaves the board in the hold"),
     "metrics.pinch_contact_lost_s": Tolerance(doc="0 s in every run: the pinch never opened"),
