@@ -77,8 +77,8 @@ PRIVATE_DATA = {"robot_model.py": ["load_sensed_state(data)"]}
 passes `RobotModel.data`, never the simulation's)."""
 
 
-@pytest.mark.parametrize("path", sorted((PACKAGE / "control").glob("*.py")), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", sorted(p for p in (PACKAGE / "control").glob("*.py") if p.name != "sensing.py"),
+                         ids=lambda p: p.name)
 def test_only_the_sensing_module_takes_the_simulation(path: Path) -> None:
-    if path.name == "sensing.py":
-        pytest.skip("the sensing boundary itself")
+    """sensing.py, the boundary itself, is the one module left out."""
     assert _mjdata_sources(path) == PRIVATE_DATA.get(path.name, [])
