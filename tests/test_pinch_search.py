@@ -132,3 +132,34 @@ def test_psi_by_conservative_advancement_is_the_first_touch_of_a_fine_sweep():
     full = checker.check(full_qpos, k_pos, k_rot, p1, p2, handle_end(scene.config.knife))
     assert all(coarse.reach_margin[f] <= full.reach_margin[f] for f in full.reach_margin)
     assert coarse.psi == full.psi
+
+
+def test_auto_searches_before_the_fingers_family_and_takes_it_after_a_refused_search(monkeypatch):
+    """The default order ("palm", search, "fingers"): the search comes where no "palm" pinch fits,
+    "fingers" (which ends phase 2 on the fallback pinch-wrap) only where the search refuses too."""
+    from dataclasses import replace
+
+    from knifegrip.planning import pinch_plan
+
+    assert PinchPlanSettings().pinch_families == ("palm", SEARCH, "fingers")
+    tried: list[tuple[str, ...]] = []
+
+    class FingersPlan:
+        window = None
+
+    def fixed(scene, motors, params, settings, *args, **kwargs):
+        tried.append(settings.pinch_families)
+        if settings.pinch_families == ("palm",):
+            raise GraspPlanError("no pinch passes the kinematic checks: palm family: too close to the board.")
+        return FingersPlan
+
+    def searched(self):
+        tried.append((SEARCH,))
+        raise GraspPlanError("no pinch of the searched keeps every margin.")
+
+    monkeypatch.setattr(pinch_plan, "plan_one_pinch", fixed)
+    monkeypatch.setattr(PinchSearch, "plan", searched)
+    inputs = _inputs("chef")
+    settings = replace(PinchPlanSettings(), window_first=False, cradle_fallback=False)
+    assert pinch_plan.plan_pinch(*inputs[:3], settings, *inputs[3:]) is FingersPlan
+    assert tried == [("palm",), (SEARCH,), ("fingers",)]

@@ -46,11 +46,12 @@ from knifegrip.scenario_sections import (
 from knifegrip.world.contact import ContactSettings
 from knifegrip.world.scene import BoardGeometry, SceneConfig
 
-PINCH_ORDER = {"auto": ("palm", "fingers", "search"), "search": ("search",), "palm": ("palm",),
+PINCH_ORDER = {"auto": ("palm", "search", "fingers"), "search": ("search",), "palm": ("palm",),
                "fingers": ("fingers",)}
-"""How `pivot.pinch_family` lets the planner find the pinch: "auto" tries the fixed families
-"palm" then "fingers" and searches it (`knifegrip.planning.pinch_search`) where neither fits,
-"search" only searches it, "palm" and "fingers" take that fixed family."""
+"""How `pivot.pinch_family` lets the planner find the pinch: "auto" tries the fixed family "palm",
+then searches it (`knifegrip.planning.pinch_search`) where no palm pinch fits, then the fixed
+family "fingers" where the search refuses; "search" only searches it, "palm" and "fingers" take
+that fixed family."""
 
 BOARD_MARGIN_M = 0.01
 """Closest the knife's footprint may come to the board's edge [m]."""

@@ -54,7 +54,7 @@ class PivotSettings:
     psi_overshoot_deg: float = 0.5
     """How far past the handle's first touch of the hand the path goes [deg]."""
     behind_heel_fraction: float | None = None
-    pinch_families: tuple[str, ...] = ("palm", "fingers", "search")
+    pinch_families: tuple[str, ...] = ("palm", "search", "fingers")
     """How the pinch is found: fixed pinch families tried in order
     (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`), then, where no pinch of theirs passes the
     kinematic checks, the continuous search (`knifegrip.planning.pinch_search`) if "search"

@@ -83,9 +83,10 @@ def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, se
                k_pos: np.ndarray, k_rot: np.ndarray, home_qpos: np.ndarray, arm_q: np.ndarray) -> PinchPlan:
     """The pinch phase 1 attempts for a knife seen at (k_pos [m], k_rot): the fixed families'
     level pinch, or, where its window is not `attemptable` and `settings.cradle_fallback`, the
-    best cradle pinch if one is; where no fixed pinch passes the kinematic checks and
-    `settings.search_fallback`, the searched pinch (`pinch_search`); with `pinch_families`
-    (`SEARCH`,) the searched pinch alone.
+    best cradle pinch if one is; where no pinch of the families before `SEARCH` in
+    `settings.pinch_families` passes the kinematic checks, the searched pinch (`pinch_search`), and
+    where the search refuses, the families after it; with `pinch_families` (`SEARCH`,) the searched
+    pinch alone.
 
     Args:
         motors: the robot's motors (their ranges bound the squeeze).
@@ -110,8 +111,12 @@ def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, se
         psi = plan.geometry.psi + np.radians(settings.psi_overshoot_deg)
         return PinchPlan(plan, psi, pivot.point_k, pivot.path, pivot.phi, pivot.window, pivot.strength, pivot.thumb,
                          pivot.index)
+    before, after = _around_search(settings.pinch_families)
     try:
-        planned = plan_one_pinch(scene, motors, params, settings, k_pos, k_rot, home_qpos, arm_q)
+        if not before:
+            raise GraspPlanError("the search comes first.")
+        planned = plan_one_pinch(scene, motors, params, replace(settings, pinch_families=before), k_pos, k_rot,
+                                 home_qpos, arm_q)
     except GraspPlanError as exc:
         if not settings.search_fallback:
             raise
@@ -119,7 +124,13 @@ def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, se
             return plan_pinch(scene, motors, params, replace(settings, pinch_families=(SEARCH,), window_first=False),
                               k_pos, k_rot, home_qpos, arm_q)
         except (GraspPlanError, SqueezeRefusal) as searched:
-            raise type(searched)(f"{exc} Nor the search: {searched}") from exc
+            if not after:
+                raise type(searched)(f"{exc} Nor the search: {searched}") from exc
+            try:  # the families after the search
+                planned = plan_one_pinch(scene, motors, params, replace(settings, pinch_families=after), k_pos,
+                                         k_rot, home_qpos, arm_q)
+            except GraspPlanError as last:
+                raise GraspPlanError(f"{exc} Nor the search: {searched} Nor {last}") from exc
     if settings.cradle_fallback and not attemptable(planned.window):
         # The level pinch leaves no squeeze window: try pinches lower on the section.
         planned = cradle_fallback(scene, motors, params, settings, k_pos, k_rot, home_qpos, arm_q) or planned
@@ -146,6 +157,15 @@ def plan_one_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams
     pivot = pinch_window(scene, motors, params, settings, k_pos, k_rot, home_qpos, plan.pinch, plan.grasp, psi)
     return PinchPlan(plan, psi, pivot.point_k, pivot.path, pivot.phi, pivot.window, pivot.strength, pivot.thumb,
                      pivot.index)
+
+
+def _around_search(families: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The fixed families tried before the search and those tried after it, in `families`' order
+    (without the search: all before, none after)."""
+    if SEARCH not in families:
+        return families, ()
+    i = families.index(SEARCH)
+    return families[:i], families[i + 1:]
 
 
 def cradle_fallback(scene: Scene, motors: ActuatorMap, params: ContactForceParams, settings: PinchPlanSettings,

@@ -23,10 +23,12 @@ class PinchPlanSettings:
     """How far past the handle's first touch of the hand the path goes [deg]."""
     behind_heel_fraction: float | None = None
     """Where ℓ crosses the handle, as a fraction of its length behind the heel; None: searched."""
-    pinch_families: tuple[str, ...] = ("palm", "fingers", SEARCH)
-    """How the pinch is found: the fixed pinch families tried in order (`grasp_plan.PINCH_FAMILIES`:
-    "palm", "fingers"), followed by `SEARCH` where no pinch of theirs passes the kinematic checks
-    (the continuous search of `pinch_search`); `SEARCH` alone: the search only."""
+    pinch_families: tuple[str, ...] = ("palm", SEARCH, "fingers")
+    """How the pinch is found, in order: fixed pinch families (`grasp_plan.PINCH_FAMILIES`: "palm",
+    "fingers") and `SEARCH` (the continuous search of `pinch_search`), each tried where those before
+    it plan no pinch that passes the kinematic checks (the search: or refuses on its window);
+    `SEARCH` alone: the search only. The default searches before "fingers", whose pivot ends with the
+    handle under the proximal phalanges, where phase 2 reaches only the fallback pinch-wrap."""
     plan_options: Mapping[str, Any] | None = None
     """Keywords for `plan_grasp` (one family) in place of `pinch_families`; None: those."""
     t01: float = 1.0
