@@ -1,5 +1,5 @@
 """Where the bare physics of the default episode goes: MuJoCo's own stage timers, contacts,
-constraint rows and solver iterations, phase 1 against phase 2 (issue 6, round 5).
+constraint rows and solver iterations, phase 1 against phase 2.
 
     PYTHONPATH=src python benchmarks/physics_breakdown.py [--knife chef] [--json]
 

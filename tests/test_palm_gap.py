@@ -27,7 +27,7 @@ def chef():
 
 
 def test_fingers_pivot_end_leaves_the_handle_off_the_palm(chef):
-    # decisions.md, helper/phase2b: with the "fingers" pinch the handle ends beyond the palm box
+    # decisions.md: with the "fingers" pinch the handle ends beyond the palm box
     # (z ≈ 125-130 mm), tilted ≈ 32° out of the palm plane, tens of millimetres from the palm.
     args, _ = chef
     g = plan_grasp(*args, **PINCH_FAMILIES["fingers"]).geometry

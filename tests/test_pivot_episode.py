@@ -123,7 +123,7 @@ def test_a_cleaver_on_a_grippy_board_pivots_on_one_corner_without_walking(case):
 
 
 FINGERS = PivotSettings(plan_options=PINCH_FAMILIES["fingers"])
-"""The pinch family these sweep runs were drawn with (the default up to session 6): the cases
+"""The pinch family these sweep runs were drawn with (the first default): the cases
 below that showed a mechanism on it keep testing that mechanism on it."""
 
 # Sweep run 138 (cleaver, "fingers" pinch): frozen at the first touch, the handle rested on the

@@ -310,7 +310,7 @@ def test_the_hold_stiffens_the_wrap_about_its_posture_without_changing_its_press
 def test_the_chef_at_mu_half_resists_issue_4s_roll_torque_about_its_handle(chef_mu_half_pivot):
     """Issue 4's hardest target: at μ = 0.5 (the cradle pinch) the held chef comes back from a +rx
     pulse (roll about the handle) of m‖g‖ × 0.05 m, with the hold's stiffened wrap
-    (`hold_stiffness`); the roll used to get through at 0.082 N m (docs/decisions.md, Session 10)."""
+    (`hold_stiffness`); with the wrap's own soft PD the roll got through at 0.082 N m (docs/results.md)."""
     from knifegrip.geometry import mass_properties
     from knifegrip.report.grasp_report import STANDARD_GRAVITY, GraspLimits
     from knifegrip.phases.disturbance import DisturbanceSettings, survives

@@ -19,7 +19,7 @@ Used by default; ``KNIFEGRIP_JIT=0`` (false, no, off) runs the same functions in
 debugging (slower: the kernels' loops are plain Python then). numba is a dependency: the
 compiled loop is the product's speed, and results never depend on whether it is used. The
 price is per process: importing numba and loading the cached kernels costs ≈ 0.5 s and
-≈ 110 MB of resident memory once (docs/performance.md, round 4).
+≈ 110 MB of resident memory once (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ def enable(on: bool = True) -> bool:
 
 def use_in_worker() -> bool:
     """In a sweep's worker process: use the kernels unless ``KNIFEGRIP_JIT`` says no (0, false,
-    no, off) or numba is missing (the default everywhere since round 4; kept for the workers)."""
+    no, off) or numba is missing (compiled is the default everywhere; kept for the workers)."""
     if os.environ.get(_ENV, "").strip().lower() in _OFF:
         return enable(False)
     return enable(True)

@@ -1,7 +1,7 @@
 """Small products in a fixed, explicit evaluation order, for the 500 Hz loop's kernels.
 
 numpy hands products to OpenBLAS, whose order of operations depends on the layout, the size
-and the CPU (docs/performance.md, round 3), so no compiled code can reproduce them bit for bit.
+and the CPU (docs/performance.md), so no compiled code can reproduce them bit for bit.
 These helpers spell the order out instead: every sum runs left to right from 0.0, one rounded
 multiply and one rounded add per term, no fused multiply-add. They are plain Python over numpy
 arrays and floats, and `knifegrip.jit.compiled` compiles the loop's kernels, helpers included,

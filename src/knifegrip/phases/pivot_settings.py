@@ -92,8 +92,8 @@ class PivotSettings:
     and come off it as the knife settles in the pinch. Sweep run 138 (cleaver) and 2 of 24
     random knives ended that way. At 0.15° all three pass; the built-ins' slip changes by at most
     0.6 mm, and the sweeps went 52 → 53 of 54 (phase 1) and 16 → 17 of 18 (every phase). At 0.3°
-    the bread and the cleaver lost the knife in phase 2's present. Session 5 tried 0.3° and 0.6°
-    with the arm's old K_d = 20 and dropped them, because the slip grew past 5 mm
+    the bread and the cleaver lost the knife in phase 2's present. 0.3° and 0.6° with the arm's
+    earlier K_d = 20 were dropped, because the slip grew past 5 mm
     (docs/decisions.md)."""
 
     def pinch_plan(self) -> PinchPlanSettings:

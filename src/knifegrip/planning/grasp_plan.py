@@ -51,8 +51,7 @@ BEHIND_HEEL_CANDIDATES = (0.20, 0.15, 0.25, 0.35)
 bolster, so that enough handle lies behind the pinch to reach the palm."""
 
 FINGERS_LINE_IN_PALM = np.array([0.37, 0.06, 0.93])
-"""ℓ of the "fingers" family (grasp_findings.md's best kinematic candidate; the default up to
-session 6)."""
+"""ℓ of the "fingers" family (grasp_findings.md's best kinematic candidate; the first default)."""
 FINGERS_POINT_IN_PALM = np.array([0.93, 0.04, -0.37])
 FINGERS_CANDIDATES = (0.35, 0.30, 0.40, 0.25, 0.45, 0.20, 0.50)
 PSI_RANGE = (np.radians(25.0), np.radians(75.0))

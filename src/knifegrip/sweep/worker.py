@@ -19,7 +19,7 @@ Episode = Callable[[Scenario], dict]
 def default_episode(scenario: Scenario) -> dict:
     """The episode a sweep runs: `run_scenario(scenario, out=None)` (writes nothing), with the
     compiled kernels unless ``KNIFEGRIP_JIT=0`` (`knifegrip.jit.use_in_worker`; the default
-    everywhere since round 4, and the same episode bit for bit either way)."""
+    everywhere, and the same episode bit for bit either way)."""
     if not jit.enabled():
         jit.use_in_worker()
     return run_scenario(scenario, out=None)
