@@ -102,7 +102,7 @@ def _figure(
     # triple the drawing time, and the figures all have the same simple layout.
     fig.subplots_adjust(left=0.09, right=0.77, bottom=0.1, top=0.86, hspace=0.12)
     axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
-    if np.isfinite(x).any():
+    if np.isfinite(x).any() and np.nanmax(x) > np.nanmin(x):  # one row: matplotlib's own limits
         axes[0].set_xlim(float(np.nanmin(x)), float(np.nanmax(x)))  # before the names are placed
     for row, (ax, (ylabel, lines)) in enumerate(zip(axes, panels)):
         _shade_phases(ax, ts, x, label=row == 0)
