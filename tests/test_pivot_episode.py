@@ -235,6 +235,7 @@ _PASSING = {
     "chef": (("chef", *_DEFAULTS), PivotSettings(), PivotLimits()),
     "paring": (("paring", *_DEFAULTS), PivotSettings(), PivotLimits()),
     "nakiri": (("nakiri", *_DEFAULTS), PivotSettings(), PivotLimits()),
+    "chef_mu_half": (("chef", 0.5, *_DEFAULTS[1:]), PivotSettings(), PivotLimits()),  # the rolled palm cradle
     "run76": (_GRIPPY_CLEAVERS[0], PivotSettings(), PivotLimits()),
     "run153": (_GRIPPY_CLEAVERS[1], PivotSettings(), PivotLimits()),
     "slow_pinch": (_SLOW_PINCH, PivotSettings(), PivotLimits()),
