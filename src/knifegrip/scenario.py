@@ -34,6 +34,7 @@ from knifegrip.scenario_sections import (
     FingerScenario,
     GraspScenario,
     KeyedError,
+    KnowledgeScenario,
     LimitsScenario,
     OutputsScenario,
     PivotScenario,
@@ -92,6 +93,7 @@ class Scenario(Section):
     grasp: GraspScenario = GraspScenario()
     limits: LimitsScenario = LimitsScenario()
     sensing: SensingScenario = SensingScenario()
+    knowledge: KnowledgeScenario = KnowledgeScenario()
     outputs: OutputsScenario = OutputsScenario()
 
     @field_validator("knife")
@@ -129,7 +131,8 @@ class Scenario(Section):
                              steer_ki_min=self.pivot.steer_ki_min, seat_deg=self.pivot.seat_deg,
                              pinch_families=PINCH_ORDER[self.pivot.pinch_family],
                              timing=self.timing.to_timing(), finger_gains=self.fingers.to_gains(),
-                             arm=self.arm.to_config(), sensing=self.sensing.to_settings(), seed=self.seed)
+                             arm=self.arm.to_config(), sensing=self.sensing.to_settings(),
+                             knowledge=self.knowledge.to_knowledge(), seed=self.seed)
 
 
 def _check_on_board(s: Scenario, board: BoardGeometry = BoardGeometry()) -> None:
@@ -160,7 +163,7 @@ def _check_on_board(s: Scenario, board: BoardGeometry = BoardGeometry()) -> None
 _SECTIONS: dict[str, type[BaseModel]] = {
     "timing": TimingScenario, "arm": ArmScenario, "fingers": FingerScenario,
     "pivot": PivotScenario, "grasp": GraspScenario, "limits": LimitsScenario, "sensing": SensingScenario,
-    "outputs": OutputsScenario,
+    "knowledge": KnowledgeScenario, "outputs": OutputsScenario,
 }
 
 

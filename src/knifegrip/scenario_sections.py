@@ -20,7 +20,7 @@ from knifegrip.control.finger_controller import FingerGains
 from knifegrip.control.sensor_models import BOUNDS, SensorModelSettings
 from knifegrip.errors import ParameterError
 from knifegrip.phases.grasp_settings import GraspSettings
-from knifegrip.phases.pivot_settings import PivotSettings, PivotTiming
+from knifegrip.phases.pivot_settings import Knowledge, PivotSettings, PivotTiming
 from knifegrip.report.grasp_report import GraspLimits
 from knifegrip.report.pivot_report import PivotLimits
 from knifegrip.report.render import DEFAULT_CAMERA
@@ -204,6 +204,22 @@ class GraspScenario(Section):
                        hold_stiffness=self.hold_stiffness_Nm_per_rad)
 
 
+class KnowledgeScenario(Section):
+    """What the strategy assumes of the knife and its contacts (`Knowledge`): the planner and the
+    controllers use these numbers, the simulation keeps the scenario's `mu`, `eta` and the knife
+    file's mass. Unset: the truth."""
+
+    mu: Annotated[float, Field(gt=0, le=5.0)] | None = None
+    """Assumed knife-finger friction coefficient [-]; unset: the scenario's `mu`."""
+    eta: Annotated[float, Field(ge=0, le=0.1)] | None = None
+    """Assumed torsional friction coefficient [m]; unset: the scenario's `eta`."""
+    mass_error: Annotated[float, Field(ge=-0.5, le=1.0)] = 0.0
+    """Relative error of the assumed mass and inertia [-] (0.1: 10 % heavier than the knife file)."""
+
+    def to_knowledge(self) -> Knowledge:
+        return Knowledge(**self.model_dump())
+
+
 class LimitsScenario(Section):
     """The invariants the judges check: phase 1's (`PivotLimits`) and issue 4's criteria for
     phase 2 (`GraspLimits`)."""
@@ -303,6 +319,7 @@ __all__ = [
     "FingerScenario",
     "GraspScenario",
     "KeyedError",
+    "KnowledgeScenario",
     "LimitsScenario",
     "NonNegative",
     "OutputsScenario",

@@ -72,7 +72,8 @@ class GraspEpisode:
         self.probes = np.array([self.point_k, handle_end(spec)])
         """The knife's point and butt (knife frame): where its motion relative to the board is measured."""
         self.com_k = mass_properties(spec).com
-        self.mu = scene.config.contact.mu
+        self.mu = state.get("mu", scene.config.contact.mu)
+        """The friction coefficient the strategy assumes (phase 1's `knowledge`)."""
         m = self.model
         self.palm_id = m.body("rh_palm").id
         self.names = [m.geom(int(g)).name for g in self.sensors.layout.tactile_geoms]

@@ -54,7 +54,10 @@ class PivotEpisode:
         self.dt = model.opt.timestep
         self.truth = ContactTruth(model, scene.knife_body_id)
         contact = scene.config.contact
-        self.params = ContactForceParams(mass=self.mass.mass, mu=contact.mu, eta=contact.eta, kappa=settings.kappa)
+        truth = ContactForceParams(mass=self.mass.mass, mu=contact.mu, eta=contact.eta, kappa=settings.kappa)
+        self.params, self.believed_mass = settings.knowledge.believed(truth, self.mass)
+        """The knife's constants as the strategy assumes them (`PivotSettings.knowledge`); `mass`
+        is the truth, for the log."""
         t_pivot = timing.settle + timing.approach + timing.descend + timing.close + timing.preload
         total = t_pivot + timing.preload_timeout + timing.t01 + timing.t12 + SEARCH_DURATION + timing.hold
         self.n_ticks = int(round(total / self.dt)) + 1

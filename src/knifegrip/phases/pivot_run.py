@@ -97,7 +97,7 @@ def run_pivot(scene: Scene, settings: PivotSettings = PivotSettings(),
                "stopped_at_touch_s": None if ep.turn is None else ep.turn.stop_at, "point_k": ep.point_k,
                "phi": ep.phi, "strength": ep.strength,
                # the live end state, for an episode that continues (phase 2): read, never rerun
-               "state": {"data": data, "wiring": ep.wiring, "pinch": ep.pinch, "arm": ep.arm,
+               "state": {"data": data, "wiring": ep.wiring, "pinch": ep.pinch, "arm": ep.arm, "mu": ep.params.mu,
                          "command": ep.cmd, "palm_target": ep.target, "truth": ep.truth}},
     )
 

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from knifegrip.control.arm_controller import ArmControllerConfig
 from knifegrip.control.finger_controller import FingerGains
 from knifegrip.control.sensor_models import SensorModelSettings
+from knifegrip.geometry import MassProperties
+from knifegrip.mechanics.contact_forces import ContactForceParams
 from knifegrip.planning.pinch_plan import PinchPlanSettings
 
 SEARCH_EXTRA_DEG = 2.5
@@ -42,6 +44,33 @@ class PivotTiming:
 
 
 @dataclass(frozen=True)
+class Knowledge:
+    """What the strategy assumes of the knife and its contacts where it cannot measure them: the
+    planner and the controllers use these, the simulation the truth (the scene's μ, η and the knife
+    file). None (and a mass error of 0): the truth, as the paper assumes."""
+
+    mu: float | None = None
+    """Assumed knife-finger friction coefficient [-]."""
+    eta: float | None = None
+    """Assumed torsional friction coefficient [m]."""
+    mass_error: float = 0.0
+    """Relative error of the assumed mass and inertia (the same density error everywhere: the
+    centre of mass is the knife file's) [-]."""
+
+    def believed(self, params: ContactForceParams, mass: MassProperties) -> tuple[ContactForceParams, MassProperties]:
+        """The true `params` and `mass` as the strategy believes them (the same objects where it
+        assumes the truth)."""
+        if self.mu is not None or self.eta is not None or self.mass_error != 0.0:
+            scale = 1.0 + self.mass_error
+            params = replace(params, mu=params.mu if self.mu is None else self.mu,
+                             eta=params.eta if self.eta is None else self.eta, mass=params.mass * scale)
+        if self.mass_error != 0.0:
+            mass = MassProperties(mass=mass.mass * (1.0 + self.mass_error), com=mass.com,
+                                  inertia=mass.inertia * (1.0 + self.mass_error))
+        return params, mass
+
+
+@dataclass(frozen=True)
 class PivotSettings:
     """What the phase-1 episode depends on besides the scene."""
 
@@ -55,10 +84,11 @@ class PivotSettings:
     """How far past the handle's first touch of the hand the path goes [deg]."""
     behind_heel_fraction: float | None = None
     pinch_families: tuple[str, ...] = ("palm", "search", "fingers")
-    """How the pinch is found: fixed pinch families tried in order
-    (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`), then, where no pinch of theirs passes the
-    kinematic checks, the continuous search (`knifegrip.planning.pinch_search`) if "search"
-    follows them; ("search",): the search alone."""
+    """How the pinch is found, in order: fixed pinch families
+    (`knifegrip.planning.grasp_plan.PINCH_FAMILIES`) and "search" (the continuous search of
+    `knifegrip.planning.pinch_search`), each where those before it plan no pinch
+    (`knifegrip.planning.pinch_settings.PinchPlanSettings.pinch_families`); ("search",): the
+    search alone."""
     plan_options: Mapping[str, Any] | None = None
     """Keywords for `plan_grasp` (one pinch family: line_in_palm, point_in_palm, posture,
     candidates, max_palm_gap, align_line) in place of `pinch_families`; None: those."""
@@ -66,6 +96,8 @@ class PivotSettings:
     finger_gains: FingerGains = field(default_factory=FingerGains)
     arm: ArmControllerConfig = field(default_factory=ArmControllerConfig)
     sensing: SensorModelSettings = field(default_factory=SensorModelSettings)
+    knowledge: Knowledge = field(default_factory=Knowledge)
+    """What the strategy assumes of μ, η and the knife's mass (default: the truth)."""
     """The sensor models between the simulation and the controllers (default: ideal, exact)."""
     seed: int = 0
     """Seed of the sensor models' generator (unused by the ideal profile)."""

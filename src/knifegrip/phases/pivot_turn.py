@@ -110,7 +110,7 @@ class PivotTurn:
             spin = float(sample.omega @ ep.x_w) if tau_path > path.t1 else 0.0
             sol = solve_contact_forces(ep.params, r0=sample.p0 - sample.c, r1=sample.p1 - sample.c,
                                        r2=sample.p2 - sample.c, n1=n1, n2=n2,
-                                       Q=sample.R @ ep.mass.inertia @ sample.R.T, omega=sample.omega,
+                                       Q=sample.R @ ep.believed_mass.inertia @ sample.R.T, omega=sample.omega,
                                        omega_dot=sample.omega_dot, relative_spin=spin)
             f1_d, f2_d, f0_d = at_squeeze(sol, n1, ep.squeeze)
             v1 = cross3(sample.omega, sample.p1 - sample.p0)
