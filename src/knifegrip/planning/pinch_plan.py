@@ -28,13 +28,13 @@ from knifegrip.mechanics.contact_forces import ContactForceParams
 from knifegrip.mechanics.pinch_strength import PinchStrength
 from knifegrip.mechanics.squeeze_window import SqueezeWindow, choose_squeeze
 from knifegrip.planning.grasp_plan import (BEHIND_HEEL_CANDIDATES, LINE_IN_PALM, PINCH_FAMILIES, POINT_IN_PALM,
-                                           GraspPlan, GraspPlanError, cradle_pinch, level_pinch, palm_rotation_for, plan_grasp_in_families,
-                                           with_approach)
+                                           GraspPlan, GraspPlanError, cradle_pinch, level_pinch, palm_rotation_for,
+                                           plan_grasp_in_families, with_approach)
 from knifegrip.planning.pinch_design import DESIGN_BOUNDS, PinchDesign, design_pinch
 from knifegrip.planning.pinch_margins import MIN_WINDOW_RATIO
 from knifegrip.planning.pinch_search import PinchSearch
 from knifegrip.planning.pinch_settings import SEARCH, PinchPlanSettings
-from knifegrip.planning.pinch_window import (BOUND_SAMPLES, SqueezeRefusal, attemptable, edge_margin,
+from knifegrip.planning.pinch_window import (BOUND_SAMPLES, PivotWindow, SqueezeRefusal, attemptable, edge_margin,
                                              fingertip_points, pinch_window, window_bound)
 from knifegrip.planning.pivot_path import PivotPath
 from knifegrip.world.fingertip import FingertipPoint
@@ -78,6 +78,17 @@ class PinchPlan:
     thumb: FingertipPoint
     index: FingertipPoint
 
+    @classmethod
+    def of(cls, plan: GraspPlan, psi: float, pivot: PivotWindow) -> PinchPlan:
+        """`plan` turned to `psi` with the pivot and window `pinch_window` (or the search) found."""
+        return cls(plan, psi, pivot.point_k, pivot.path, pivot.phi, pivot.window, pivot.strength, pivot.thumb,
+                   pivot.index)
+
+
+def _planned_psi(plan: GraspPlan, settings: PinchPlanSettings) -> float:
+    """The pivot's planned turn: the handle's first touch of the hand, past it by the overshoot [rad]."""
+    return plan.geometry.psi + np.radians(settings.psi_overshoot_deg)
+
 
 def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, settings: PinchPlanSettings,
                k_pos: np.ndarray, k_rot: np.ndarray, home_qpos: np.ndarray, arm_q: np.ndarray) -> PinchPlan:
@@ -108,9 +119,7 @@ def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, se
             raise SqueezeRefusal(why)
     if settings.searched:
         plan, pivot, _ = PinchSearch(scene, motors, params, settings, k_pos, k_rot, home_qpos, arm_q).plan()
-        psi = plan.geometry.psi + np.radians(settings.psi_overshoot_deg)
-        return PinchPlan(plan, psi, pivot.point_k, pivot.path, pivot.phi, pivot.window, pivot.strength, pivot.thumb,
-                         pivot.index)
+        return PinchPlan.of(plan, _planned_psi(plan, settings), pivot)
     before, after = _around_search(settings.pinch_families)
     try:
         if not before:
@@ -153,10 +162,9 @@ def plan_one_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams
         options=None if settings.plan_options is None else dict(settings.plan_options), cradle=cradle,
         approach=approach)
     # Drive the pivot a little past the first touch so the handle seats on the hand.
-    psi = plan.geometry.psi + np.radians(settings.psi_overshoot_deg)
+    psi = _planned_psi(plan, settings)
     pivot = pinch_window(scene, motors, params, settings, k_pos, k_rot, home_qpos, plan.pinch, plan.grasp, psi)
-    return PinchPlan(plan, psi, pivot.point_k, pivot.path, pivot.phi, pivot.window, pivot.strength, pivot.thumb,
-                     pivot.index)
+    return PinchPlan.of(plan, psi, pivot)
 
 
 def _around_search(families: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:

@@ -195,31 +195,8 @@ class PlacementSolver:
             tolerance: scipy's xtol, ftol and gtol (the default solves to convergence; a search
                 stops sooner, `pinch_search.SEARCH_TOLERANCE`).
         """
-        x0 = np.empty(20)
-        if len(start) == 20:
-            x0[:] = start
-        else:
-            x0[:6] = start
-            x0[6:16] = posture
-            x0[16:] = [np.radians(60.0), 0.0, np.radians(60.0), 0.0]
-        x0 = np.clip(x0, self.lower + 1e-9, self.upper - 1e-9)
-
-        last: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
-
-        def evaluate(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            # least_squares asks for the Jacobian at the point it just evaluated: one pass for both
-            key = x.tobytes()
-            if key not in last:
-                last.clear()
-                last[key] = self._residual(x, targets, palm_rotation, posture)
-            return last[key]
-
-        def residual(x: np.ndarray) -> np.ndarray:
-            return evaluate(x)[0].copy()
-
-        def jacobian(x: np.ndarray) -> np.ndarray:
-            return evaluate(x)[1].copy()
-
+        x0 = self._start(start, posture)
+        residual, jacobian = _memo(lambda x: self._residual(x, targets, palm_rotation, posture))
         sol = least_squares(
             residual, x0, jac=jacobian, bounds=(self.lower, self.upper), xtol=tolerance, ftol=tolerance, gtol=tolerance,
             max_nfev=max_evaluations
