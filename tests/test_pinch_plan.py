@@ -92,3 +92,24 @@ def test_a_knife_whose_torsion_closes_every_window_is_refused_before_any_posture
     except GraspPlanError:
         return  # refused on kinematics: no attempt either
     assert not attemptable(full.window)
+
+
+def test_a_cradle_pinch_planned_from_its_neighbours_posture_is_the_one_planned_cold():
+    # the cradle fallback starts each pair's posture solve from the nearest pair's (PostureSeeds):
+    # the solve converges to the same optimum, so the plan is the cold plan's up to the solve's
+    # tolerance (the chef at mu = 0.5, whose palm cradles the fallback plans)
+    from knifegrip.planning.grasp_plan import PostureSeeds
+    from knifegrip.planning.pinch_plan import plan_one_pinch
+
+    scene, motors, params, k_pos, k_rot, qpos = _planning_inputs("chef", mu=0.5)
+    arm, settings = np.array(scene.config.arm_home), PinchPlanSettings()
+    seeds = PostureSeeds()
+    args = (scene, motors, params, settings, k_pos, k_rot, qpos, arm)
+    plan_one_pinch(*args, cradle=(0.0, np.radians(4.0)), approach=False, seeds=seeds)
+    seeded = plan_one_pinch(*args, cradle=(0.0, np.radians(6.0)), approach=False, seeds=seeds)
+    cold = plan_one_pinch(*args, cradle=(0.0, np.radians(6.0)), approach=False)
+    assert seeded.plan.behind_heel == cold.plan.behind_heel
+    assert np.abs(seeded.plan.grasp.q - cold.plan.grasp.q).max() < 1e-4  # rad
+    assert abs(seeded.psi - cold.psi) < np.radians(0.01)
+    assert seeded.window.f_min == pytest.approx(cold.window.f_min, rel=1e-3)
+    assert seeded.window.f_max == pytest.approx(cold.window.f_max, rel=1e-3)

@@ -224,7 +224,8 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
                line_in_palm: np.ndarray = LINE_IN_PALM, point_in_palm: np.ndarray = POINT_IN_PALM,
                posture: np.ndarray = NOMINAL_FINGERS, candidates: tuple[float, ...] = BEHIND_HEEL_CANDIDATES,
                max_palm_gap: float | None = None, align_line: bool = False,
-               cradle: tuple[float, float] | None = None, approach: bool = True) -> GraspPlan:
+               cradle: tuple[float, float] | None = None, approach: bool = True,
+               seeds: PostureSeeds | None = None) -> GraspPlan:
     """Search the pinch for a knife lying at (knife_pos, knife_rot); see the module docstring.
 
     The keywords choose the pinch family (defaults: the current one): ℓ's and the knife's
@@ -236,7 +237,9 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
     `cradle_pinch`es instead of `level_pinch`es, the board clearance relaxed to
     `CRADLE_BOARD_CLEARANCE`. `approach=False` leaves the pre-grasp and above-grasp postures
     out (two of a plan's three posture solves; `with_approach` adds them): a candidate is then
-    taken without knowing whether its approach converges.
+    taken without knowing whether its approach converges. `seeds`: each ℓ position's posture solve
+    starts from the nearest converged posture kept there (`PostureSeeds`) and leaves its own,
+    instead of from `arm_start` and the nominal posture.
 
     Raises:
         GraspPlanError: no candidate passes, with the best candidate's failure.
@@ -257,7 +260,12 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
         if align_line:
             palm_rot, _ = palm_rotation_for(knife_rot, line_in_palm, point_in_palm, pinch.p2 - pinch.p1)
         targets = world_targets(pinch, knife_pos, knife_rot)
-        grasp = solver.solve(targets, palm_rot, arm_start, posture=posture)
+        key = (fraction, *(np.asarray(a, dtype=float).tobytes() for a in (line_in_palm, posture)))
+        at = np.r_[point_in_palm, (0.0, 0.0) if cradle is None else cradle]
+        start = arm_start if seeds is None else seeds.start(key, at, arm_start)
+        grasp = solver.solve(targets, palm_rot, start, posture=posture)
+        if seeds is not None and grasp.converged:
+            seeds.keep(key, at, grasp)
         where = f"ℓ {1000 * behind:.0f} mm behind the heel"
         if not grasp.converged:
             failures.append(f"{where}: the posture does not reach the contacts "
@@ -280,6 +288,31 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
             continue
         return replace(plan, pregrasp=postures[0], above=postures[1])
     raise GraspPlanError("no pinch passes the kinematic checks: " + "; ".join(failures) + ".")
+
+
+class PostureSeeds:
+    """Solved pinch postures to start the next solve of a neighbouring pinch from (`plan_grasp`'s
+    `seeds`): the cradle fallback plans a dozen pinches that differ by a few degrees on the handle's
+    section or in the palm's roll, and a cold posture solve crawls along the shallow valley the arm's
+    redundancy leaves (800-1700 evaluations where a neighbour's posture converges in 20-200, the same
+    optimum to 1e-6 rad). A pinch is found by its family's key (ℓ position, ℓ in the palm, nominal
+    posture) and placed by its coordinates (the palm's point direction and the cradle's lowering,
+    both in radians); its start is the nearest kept posture of its key."""
+
+    def __init__(self) -> None:
+        self._kept: dict[tuple, list[tuple[np.ndarray, np.ndarray]]] = {}
+
+    def start(self, key: tuple, at: np.ndarray, cold: np.ndarray) -> np.ndarray:
+        """The solve's start for the pinch `key` at coordinates `at`: the nearest kept posture
+        (20 values), else `cold`."""
+        kept = self._kept.get(key)
+        if not kept:
+            return cold
+        return min(kept, key=lambda item: float(np.linalg.norm(item[0] - at)))[1]
+
+    def keep(self, key: tuple, at: np.ndarray, grasp: Placement) -> None:
+        """`grasp`, the posture of the pinch `key` at coordinates `at`, as a start of later solves."""
+        self._kept.setdefault(key, []).append((at, grasp.variables()))
 
 
 def with_approach(scene: Scene, plan: GraspPlan, knife_pos: np.ndarray, knife_rot: np.ndarray,
@@ -316,18 +349,19 @@ def _approach(solver: PlacementSolver, targets, palm_rot: np.ndarray, grasp: Pla
 def plan_grasp_in_families(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_qpos: np.ndarray,
                            arm_start: np.ndarray, families: tuple[str, ...] = ("palm", "fingers"), *,
                            behind_heel_fraction: float | None = None, options: dict | None = None,
-                           cradle: tuple[float, float] | None = None, approach: bool = True) -> GraspPlan:
+                           cradle: tuple[float, float] | None = None, approach: bool = True,
+                           seeds: PostureSeeds | None = None) -> GraspPlan:
     """`plan_grasp` in each family of `families` in turn (`PINCH_FAMILIES`); the first that
     plans is taken. "palm" first: its pivot ends where phase 2 wraps a power grasp; "fingers"
     fits handles that "palm" cannot (random knives: 11 of 24 had no "palm" pinch). Explicit
     `plan_grasp` keywords (`options`) are one family of their own, "custom", tried alone.
-    `cradle` and `approach` are passed to every family's `plan_grasp`.
+    `cradle`, `approach` and `seeds` are passed to every family's `plan_grasp`.
 
     Raises:
         GraspPlanError: no family plans, with each family's failures.
     """
     tries = {"custom": options} if options is not None else {name: PINCH_FAMILIES[name] for name in families}
-    extra = {"approach": approach} | ({} if cradle is None else {"cradle": cradle})
+    extra = {"approach": approach, "seeds": seeds} | ({} if cradle is None else {"cradle": cradle})
     failures = []
     for name, keywords in tries.items():
         try:
@@ -351,7 +385,7 @@ def _solve_offset(solver: PlacementSolver, targets, moved, palm_rot: np.ndarray,
     """
     def solve(s: float, x0: Placement) -> Placement:
         moved_targets = tuple((moved(p, n, s), n) for p, n in targets)
-        x = np.r_[x0.q, x0.cap_angles.reshape(-1)]
+        x = x0.variables()
         if at_palm:  # as the searched grasp was solved (`PlacementSolver.solve_at_palm`)
             return solver.solve_at_palm(moved_targets, palm_rot, x, palm_position=x0.palm_position)
         return solver.solve(moved_targets, palm_rot, x)
@@ -397,5 +431,5 @@ def placement_qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) ->
     return qpos
 
 
-__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "plan_grasp", "world_targets", "plan_grasp_in_families", "palm_rotation_for",
+__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "PostureSeeds", "plan_grasp", "world_targets", "plan_grasp_in_families", "palm_rotation_for",
            "level_pinch", "cradle_pinch", "placement_qpos", "with_approach"]

@@ -28,8 +28,8 @@ from knifegrip.mechanics.contact_forces import ContactForceParams
 from knifegrip.mechanics.pinch_strength import PinchStrength
 from knifegrip.mechanics.squeeze_window import SqueezeWindow, choose_squeeze
 from knifegrip.planning.grasp_plan import (BEHIND_HEEL_CANDIDATES, LINE_IN_PALM, PINCH_FAMILIES, POINT_IN_PALM,
-                                           GraspPlan, GraspPlanError, cradle_pinch, level_pinch, palm_rotation_for,
-                                           plan_grasp_in_families, with_approach)
+                                           GraspPlan, GraspPlanError, PostureSeeds, cradle_pinch, level_pinch,
+                                           palm_rotation_for, plan_grasp_in_families, with_approach)
 from knifegrip.planning.pinch_design import DESIGN_BOUNDS, PinchDesign, design_pinch
 from knifegrip.planning.pinch_margins import MIN_WINDOW_RATIO
 from knifegrip.planning.pinch_search import PinchSearch
@@ -148,10 +148,12 @@ def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, se
 
 def plan_one_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, settings: PinchPlanSettings,
                    k_pos: np.ndarray, k_rot: np.ndarray, home_qpos: np.ndarray, arm_q: np.ndarray,
-                   cradle: tuple[float, float] | None = None, approach: bool = True) -> PinchPlan:
+                   cradle: tuple[float, float] | None = None, approach: bool = True,
+                   seeds: PostureSeeds | None = None) -> PinchPlan:
     """The pinch of the fixed families, its pivot path and squeeze window for a knife seen at
     (k_pos, k_rot): the level pinch, or with `cradle` (d_spine, d_edge) [rad] a cradle pinch;
-    `approach=False`: without the approach postures (`plan_grasp`).
+    `approach=False`: without the approach postures; `seeds`: the posture solves' starts
+    (`plan_grasp`).
 
     Raises:
         GraspPlanError: no pinch passes the planner's kinematic checks.
@@ -160,7 +162,7 @@ def plan_one_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams
     plan = plan_grasp_in_families(
         scene, k_pos, k_rot, home_qpos, arm_q, families, behind_heel_fraction=settings.behind_heel_fraction,
         options=None if settings.plan_options is None else dict(settings.plan_options), cradle=cradle,
-        approach=approach)
+        approach=approach, seeds=seeds)
     # Drive the pivot a little past the first touch so the handle seats on the hand.
     psi = _planned_psi(plan, settings)
     pivot = pinch_window(scene, motors, params, settings, k_pos, k_rot, home_qpos, plan.pinch, plan.grasp, psi)
@@ -185,15 +187,19 @@ def cradle_fallback(scene: Scene, motors: ActuatorMap, params: ContactForceParam
 
     The width is F_max / F_min: the squeeze, their geometric mean, then has the same ratio to
     spare on both sides. The pairs are planned without their approach postures; those of the best
-    pair are solved last, and a pair whose approach does not converge gives way to the next best."""
+    pair are solved last, and a pair whose approach does not converge gives way to the next best.
+    Each pair's posture solves start from the last pair's postures (`PostureSeeds`), which lie a few
+    degrees away on the handle's section."""
     if scene.config.knife.handle.shape == "box":
         return None
     found: list[PinchPlan] = []
+    seeds = PostureSeeds()
     for rolled, family in _cradle_families(settings):
         for spine, edge in CRADLE_LOWERING_DEG:
             try:
                 candidate = plan_one_pinch(scene, motors, params, rolled, k_pos, k_rot, home_qpos, arm_q,
-                                           cradle=(np.radians(spine), np.radians(edge)), approach=False)
+                                           cradle=(np.radians(spine), np.radians(edge)), approach=False,
+                                           seeds=seeds)
             except GraspPlanError:
                 continue
             if attemptable(candidate.window):

@@ -129,7 +129,7 @@ class PinchSearch:
         targets = world_targets(pinch, self.k_pos, self.k_rot)
         if start is None:
             start = self._nearest_solved(self.unit(design))
-        x0 = self.arm_q if start is None else np.r_[start.q, start.cap_angles.reshape(-1)]
+        x0 = self.arm_q if start is None else start.variables()
         budget = MAX_EVALUATIONS if full or start is None else SEARCH_EVALUATIONS
         grasp = self.solver.solve_at_palm(targets, palm_rot, x0, max_evaluations=budget,
                                           tolerance=1e-12 if full else SEARCH_TOLERANCE)

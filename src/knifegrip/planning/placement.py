@@ -100,6 +100,10 @@ class Placement:
     def arm_q(self) -> np.ndarray:
         return self.q[:6].copy()
 
+    def variables(self) -> np.ndarray:
+        """The solve's 20 variables of this posture (`PlacementSolver.solve`'s `start`)."""
+        return np.r_[self.q, self.cap_angles.reshape(-1)]
+
     def hand_q(self) -> np.ndarray:
         """All 24 hand joints (`HAND_JOINTS` order): solved ones set, FFJ1 = FFJ2, others 0."""
         values = dict(zip(PLACEMENT_JOINTS[6:], self.q[6:]))
@@ -386,7 +390,7 @@ class PlacementSolver:
 
     def fingertip_frames(self, placement: Placement) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """World contact point and outward normal of thumb and index at `placement`."""
-        self._set(np.r_[placement.q, placement.cap_angles.reshape(-1)])
+        self._set(placement.variables())
         out = {}
         for k, finger in enumerate(("th", "ff")):
             body = self._bodies[finger]
