@@ -12,6 +12,8 @@ simulation and the controllers exactly (the paper's release, the disturbance tes
 
 from __future__ import annotations
 
+import operator
+
 import mujoco
 import numpy as np
 
@@ -44,6 +46,8 @@ WRAP_LINKS = ("proximal", "middle", "distal")
 """The links of each of fingers 3-5 the wrap closes around the handle."""
 LOG_SECONDS = 30.0
 """The log's first allocation [s of simulation] (it grows when a longer phase 2 needs it)."""
+_CARRIED_OF = operator.itemgetter(*CARRIED)
+"""The `cmd_palm` entries `carried_command` reads, in its order (one C call)."""
 LIFT_OFF_M = 0.03
 """Height of the knife's point above where it rested beyond which it has left the board [m]."""
 
@@ -129,7 +133,8 @@ class GraspEpisode:
         self.joint_ref = reading.hand_q.copy()
         self.joint_kp, self.joint_kd = np.full(len(self.joint_ref), 2.0), 0.05
         """The joints mode's PD gains, the pinch controller's hold gains (`stiffen` raises both)."""
-        self._packed_command: tuple = ((), np.zeros((len(CARRIED), 3)))
+        self._packed_command: tuple = ((None,) * len(CARRIED), np.zeros((len(CARRIED), 3)))
+        """(the `cmd_palm` vectors packed, the packed array): packed again when one is replaced."""
         self._carry, self._drift = jit.compiled(carried_command), jit.compiled(drift)
         self._tip, self._record, self._gap = jit.compiled(knife_tip), jit.compiled(record_tick), jit.compiled(board_gap)
         self._carried_pinch_tick, self._pinch_tick = jit.compiled(carried_pinch_tick), jit.compiled(pinch_tick)
@@ -283,10 +288,9 @@ class GraspEpisode:
     def _palm_command(self) -> np.ndarray:
         """The palm-frame vectors of `cmd_palm` as `carried_command` reads them, packed again
         only when one of them is replaced."""
-        c = self.cmd_palm
-        key = tuple(id(c[k]) for k in CARRIED)
-        if self._packed_command[0] != key:
-            self._packed_command = (key, np.array([c[k] for k in CARRIED], dtype=float))
+        vectors = _CARRIED_OF(self.cmd_palm)
+        if not all(map(operator.is_, vectors, self._packed_command[0])):
+            self._packed_command = (vectors, np.array(vectors, dtype=float))
         return self._packed_command[1]
 
     def hand_torques(self, reading: Reading, target: PoseTarget) -> np.ndarray:
