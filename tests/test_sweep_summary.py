@@ -120,3 +120,27 @@ def test_summarize_writes_markdown_heat_maps_csv_and_parquet(db: Path, tmp_path:
     table = load_results(db)
     assert list(parquet["run_id"]) == list(table["run_id"]) == list(csv["run_id"])
     assert np.allclose(parquet["mu"], table["mu"])
+
+
+def test_the_summary_rates_the_bands_of_torsion_against_friction_and_every_swept_field(tmp_path: Path) -> None:
+    # eta / mu bands at 0.01 and 0.02 (a 17 and a 34 mm patch: eta = (3 pi / 16) mu a), and a
+    # section field (knowledge.mu) rated like the top-level parameters
+    from knifegrip.sweep.tables import patch_radius, torsion_band
+
+    assert patch_radius(0.01) == pytest.approx(0.01698, abs=1e-5)
+    assert 3 * np.pi / 16 * 2.0 * patch_radius(0.01) == pytest.approx(0.01 * 2.0)  # eta back from the radius
+    path = tmp_path / "bands.db"
+    sweep = "runs = 30\nseed = 3\n[axes]\nmu = { range = [0.5, 2.0] }\neta = { range = [0.002, 0.05] }\n" \
+            "\"knowledge.mu\" = { range = [0.4, 2.5] }\n"
+    with ResultStore(path) as store:
+        run_sweep(plan_sweep(sweep_from_mapping(tomllib.loads(sweep))), store,
+                  lambda runs: (execute(r, fake_episode) for r in runs), quiet=True)
+    table = load_results(path)
+    band = torsion_band(table)
+    ratio = table["eta"] / table["mu"]
+    assert all((b.left < r <= b.right) for b, r in zip(band, ratio))
+    summarize(path, tmp_path / "out")
+    text = (tmp_path / "out" / "summary.md").read_text()
+    assert "## Per band of η/μ" in text and "η ≤ 0.01 μ (patch ≤ 17 mm)" in text and "## Per knowledge.mu" in text
+    rows = [line for line in text.splitlines() if line.startswith(("| η ≤", "| η >", "| 0.01 μ"))]
+    assert sum(int(line.split("|")[2]) for line in rows) == 30  # every run in one band

@@ -38,6 +38,14 @@ def _feasible(report_text: object, reason: object) -> bool | None:
     return not (isinstance(reason, str) and reason.startswith(INFEASIBLE_PREFIX))
 
 
+def swept_fields(table: pd.DataFrame) -> list[str]:
+    """The table's numeric columns of swept fields of the scenario's sections (the `sensing.*`,
+    `knowledge.*`, `timing.*`, ... of a sweep's axes: the store names each by its dotted key;
+    the top-level fields it rates are `PARAMETERS`)."""
+    return [c for c in table.columns if "." in c and not c.startswith(("metrics.", "knife_offset_m."))
+            and pd.api.types.is_numeric_dtype(table[c])]
+
+
 def load_results(path: str | Path) -> pd.DataFrame:
     """Every run of a results database; the scenario's parameters overwrite same-named columns.
 
@@ -59,4 +67,4 @@ def load_results(path: str | Path) -> pd.DataFrame:
     return table
 
 
-__all__ = ["INFEASIBLE_PREFIX", "PARAMETERS", "load_results"]
+__all__ = ["INFEASIBLE_PREFIX", "PARAMETERS", "load_results", "swept_fields"]

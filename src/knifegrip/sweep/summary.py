@@ -8,8 +8,8 @@ from pathlib import Path
 import pandas as pd
 
 from knifegrip.sweep.heatmap import plot_heatmap
-from knifegrip.sweep.results import PARAMETERS, load_results
-from knifegrip.sweep.tables import binned_rates, failure_reasons, judged, success_rates
+from knifegrip.sweep.results import PARAMETERS, load_results, swept_fields
+from knifegrip.sweep.tables import band_label, binned_rates, failure_reasons, judged, success_rates, torsion_band
 
 LABELS = dict(PARAMETERS)
 HEATMAPS = (("mu", "eta"), ("mu", "mu_board"))
@@ -31,6 +31,20 @@ def _group_label(value: object) -> str:
     if isinstance(value, pd.Interval):
         return f"{value.left:.4g} – {value.right:.4g}"
     return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+def _bands_md(table: pd.DataFrame) -> list[str]:
+    """The success rate per band of η/μ (`torsion_band`), with the runs the strategy refused."""
+    runs = judged(table)
+    if runs["eta"].isna().all() or runs["mu"].isna().all():
+        return []
+    band = torsion_band(runs)
+    rates = success_rates(runs.assign(_band=band), "_band")
+    refused = (runs["feasible"] == False).groupby(band, observed=True).sum()  # noqa: E712
+    rows = [(band_label(r.group), r.runs, r.successes, f"{100 * r.rate:.1f} %",
+             f"{100 * r.ci_low:.1f}–{100 * r.ci_high:.1f} %", int(refused.get(r.group, 0))) for r in rates.itertuples()]
+    return ["## Per band of η/μ (torsion against friction: η ≈ (3π/16) μ a for a patch of radius a)", "",
+            *_md_table(["band", "runs", "succeeded", "rate", "Wilson 95 %", "refused"], rows)]
 
 
 def _exportable(table: pd.DataFrame) -> pd.DataFrame:
@@ -75,6 +89,12 @@ def summarize(db: str | Path, out: str | Path) -> list[Path]:
         if len(rates):
             rates["group"] = rates["group"].map(_group_label)
             lines += [f"## Per {label}", "", *_rates_md(rates, label)]
+    lines += _bands_md(table)
+    for column in swept_fields(table):
+        rates = binned_rates(table, column)
+        if len(rates):
+            rates["group"] = rates["group"].map(_group_label)
+            lines += [f"## Per {column}", "", *_rates_md(rates, column)]
     reasons = failure_reasons(table)
     lines += ["## Failure reasons (numbers as #)", ""]
     lines += _md_table(["runs", "status", "phase", "reason", "example"],

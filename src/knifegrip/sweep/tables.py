@@ -66,6 +66,33 @@ def binned_rates(table: pd.DataFrame, column: str, bins: int = 5) -> pd.DataFram
     return success_rates(table.assign(_bin=bin_parameter(values, bins)), "_bin")
 
 
+TORSION_BANDS = (0.01, 0.02)
+"""Edges of the bands of η/μ the summary rates apart. A fingertip's circular patch of radius a
+gives η ≈ (3π/16) μ a, so η/μ = 0.01 is a 17 mm patch (every real fingertip) and 0.02 a 34 mm one."""
+
+
+def patch_radius(eta_per_mu: float) -> float:
+    """The radius [m] of the circular contact patch whose torsion gives η/μ = `eta_per_mu` [m]:
+    a = 16 (η/μ) / (3π)."""
+    return 16.0 * eta_per_mu / (3.0 * np.pi)
+
+
+def torsion_band(table: pd.DataFrame) -> pd.Series:
+    """Each run's band of η/μ (`TORSION_BANDS`) as an interval [m]."""
+    edges = [0.0, *TORSION_BANDS, np.inf]
+    return pd.cut(table["eta"].astype(float) / table["mu"].astype(float), bins=edges, right=True)
+
+
+def band_label(band: pd.Interval) -> str:
+    """A band of η/μ as text, with the patch radii it spans."""
+    lo, hi = band.left, band.right
+    if lo <= 0.0:
+        return f"η ≤ {hi:g} μ (patch ≤ {1000 * patch_radius(hi):.0f} mm)"
+    if not np.isfinite(hi):
+        return f"η > {lo:g} μ (patch > {1000 * patch_radius(lo):.0f} mm)"
+    return f"{lo:g} μ < η ≤ {hi:g} μ (patch {1000 * patch_radius(lo):.0f}–{1000 * patch_radius(hi):.0f} mm)"
+
+
 def reason_key(reason: object) -> str:
     """A failure reason with its numbers replaced by #, so equal causes group together."""
     return _NUMBER.sub("#", reason) if isinstance(reason, str) and reason else "(no reason given)"
@@ -82,5 +109,5 @@ def failure_reasons(table: pd.DataFrame) -> pd.DataFrame:
     return ranked.sort_values(["runs", "reason"], ascending=[False, True], ignore_index=True)
 
 
-__all__ = ["RATE_COLUMNS", "binned_rates", "bin_parameter", "equal_edges", "failure_reasons", "judged", "rate_row",
-           "reason_key", "success_rates"]
+__all__ = ["RATE_COLUMNS", "TORSION_BANDS", "band_label", "binned_rates", "bin_parameter", "equal_edges",
+           "failure_reasons", "judged", "patch_radius", "rate_row", "reason_key", "success_rates", "torsion_band"]
