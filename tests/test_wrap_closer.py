@@ -39,3 +39,10 @@ def test_the_force_law_backs_off_above_and_presses_below_its_force():
     assert backed == pytest.approx(start - s.press_gain * 2.0 * 0.1)
     pressed = closer.update(_reading(0.2, 0.0, 0.0))[0]
     assert pressed == pytest.approx(backed + s.press_gain * s.press_force * 0.1)
+
+
+def test_the_longest_close_is_the_slowest_fingers_travel_at_its_speed_with_each_joints_lag():
+    s = WrapSettings(speed=0.5, stall=0.3)
+    joints = {"rf": [WrapJoint(0, None, 1.0, (0,)), WrapJoint(1, 2, 0.7, (1,))], "lf": [WrapJoint(3, None, 2.0, (2,))]}
+    closer = WrapCloser(joints, np.array([0.0, 0.2, 0.2, 0.0]), s)
+    assert closer.longest_close() == pytest.approx(max((1.0 + 0.3 + 0.5 + 0.3) / 0.5, (2.0 + 0.3) / 0.5))

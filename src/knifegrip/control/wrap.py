@@ -72,6 +72,14 @@ class WrapCloser:
         self.pressing: set[int] = set()
         """Columns of the joints stopped by contact (under the force law)."""
 
+    def longest_close(self) -> float:
+        """The time the closing is allowed [s]: the slowest finger's joints one after the other,
+        each from its target now through its whole travel to its limit at `speed`, and a further
+        `stall` at that speed for its lag behind its target (a joint still closing lags by less)."""
+        s = self.settings
+        return max((sum(max(j.upper - self.targets[j.column], 0.0) + s.stall for j in joints) / s.speed
+                    for joints in self.fingers.values()), default=0.0)
+
     @property
     def done(self) -> bool:
         """Every joint of every finger has stopped."""

@@ -77,8 +77,8 @@ class Wrap(OnBoardPhase):
     def enter(self, ep: GraspEpisode, t: float) -> None:
         super().enter(ep, t)
         s = self.s
-        self.timeout = s.wrap_timeout
         self.closer = WrapCloser(ep.wrap_joints(), ep.reading.hand_q, s.wrap)
+        self.timeout = s.wrap_time(self.closer)
         self.settle_until: float | None = None
         self.f_pivot = ep.cmd_palm["force"]
 

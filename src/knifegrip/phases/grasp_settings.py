@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from knifegrip.control.wrap import WrapSettings
+from knifegrip.control.wrap import WrapCloser, WrapSettings
 
 
 @dataclass(frozen=True)
@@ -12,10 +12,13 @@ class GraspSettings:
     """What phase 2 depends on besides the end state of phase 1."""
 
     wrap: WrapSettings = field(default_factory=WrapSettings)
-    wrap_timeout: float = 15.0
-    """[s] A finger that never touches closes J3 and J2 to their limits at `wrap.speed` (0.3
-    rad/s: 10.5 s, the little finger's J5 2.6 s more): at 5 s the paring and utility knives'
-    wraps timed out with the little finger still closing."""
+    wrap_timeout: float | None = None
+    """[s] How long the wrap (and the seat's rewrap) may take; None: derived, the closer's longest
+    closing (`WrapCloser.longest_close`: the slowest finger's joints one after the other through
+    their whole travel at `wrap.speed`, each with an allowance for its lag) plus `dwell`. Chef: J3 and J2 of a
+    finger that never touches close in 10.5 s at 0.3 rad/s, the little finger's J5 2.6 s more,
+    16.4 s with the lags; a fixed 15 s failed every built-in's wrap at half the speed, and 5 s
+    timed the paring and utility knives out with the little finger still closing."""
     wrap_squeeze: float | None = 10.0
     """Thumb normal force from the start of the wrap on [N], ramped over `wrap_squeeze_ramp`
     (None: the pivot's last squeeze). The pivot chose a squeeze whose torsional friction 2 eta F
@@ -144,6 +147,10 @@ class GraspSettings:
     to `lift_wrap_torque` with the others: pressing them with the tighten's 0.2 N m pushed the
     paring's handle off the palm again (knife motion from the start of the tighten to the end of
     the rewrap 6.5 mm / 4.7°; 0.1 N m 4.9 mm / 3.8°; the touch press 4.4 mm / 3.3°)."""
+
+    def wrap_time(self, closer: WrapCloser) -> float:
+        """How long the closing of `closer` may take [s] (`wrap_timeout`, or derived)."""
+        return self.wrap_timeout if self.wrap_timeout is not None else closer.longest_close() + self.dwell
 
 
 __all__ = ["GraspSettings"]

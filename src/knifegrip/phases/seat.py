@@ -156,8 +156,8 @@ class Rewrap(OnBoardPhase):
 
     def enter(self, ep: GraspEpisode, t: float) -> None:
         super().enter(ep, t)
-        self.timeout = self.s.wrap_timeout
         self.closer = WrapCloser(self.lost, ep.reading.hand_q, self.s.wrap)
+        self.timeout = self.s.wrap_time(self.closer)
         ep.notes.seat["rewrap"] = sorted(self.lost)
         self.done_at: float | None = None
 
