@@ -138,3 +138,29 @@ def test_the_index_never_adducts_into_the_middle_finger():
     ff4 = PLACEMENT_JOINTS.index("rh_FFJ4")
     for posture in (plan.grasp, plan.pregrasp, plan.above):
         assert posture.q[ff4] >= INDEX_ADDUCTION_LIMIT
+
+
+@pytest.mark.parametrize("edge_deg", [10.0, 20.0, 35.0])
+def test_no_posture_holding_a_pinch_keeps_the_hand_further_from_the_board_than_its_fingertips(edge_deg):
+    # the planner skips the posture solve of a pinch whose tip spheres already reach below the
+    # board clearance (`fingertip_clearance`): solved anyway, the hand is never further from it
+    from knifegrip.planning.grasp_plan import cradle_pinch, fingertip_clearance, palm_rotation_for, world_targets
+    from knifegrip.planning.pivot_geometry import PivotGeometryChecker
+    from knifegrip.planning.placement import PlacementSolver
+    from knifegrip.planning.grasp_plan import placement_qpos
+    from knifegrip.geometry import handle_end
+
+    scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
+    data = scene.make_data()
+    k_pos, k_rot = data.xpos[scene.knife_body_id].copy(), data.xmat[scene.knife_body_id].reshape(3, 3).copy()
+    height = float(k_pos[2] - scene.config.board.top_z)
+    palm_rot, on_spine = palm_rotation_for(k_rot)
+    spec = scene.config.knife
+    pinch = cradle_pinch(spec, k_rot, height, 0.2 * spec.handle.length, on_spine, (0.0, np.radians(edge_deg)))
+    bound = fingertip_clearance(pinch, k_rot, height)
+    targets = world_targets(pinch, k_pos, k_rot)
+    grasp = PlacementSolver(scene.model, data.qpos.copy()).solve(targets, palm_rot, np.array(scene.config.arm_home))
+    assert grasp.converged
+    geometry = PivotGeometryChecker(scene.model).check(placement_qpos(scene, data.qpos.copy(), grasp), k_pos, k_rot,
+                                                       targets[0][0], targets[1][0], handle_end(spec))
+    assert geometry.start_clearance["hand-board"] <= bound + POSITION_TOLERANCE

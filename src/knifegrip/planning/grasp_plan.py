@@ -37,7 +37,8 @@ from scipy.optimize import minimize_scalar
 from knifegrip.errors import KnifegripError
 from knifegrip.geometry import KnifeSpec, Pinch, handle_end, pinch_at, pinch_pair_at
 from knifegrip.planning.pivot_geometry import PSI_TOLERANCE, PivotGeometry, PivotGeometryChecker
-from knifegrip.planning.placement import NOMINAL_FINGERS, PLACEMENT_JOINTS, Placement, PlacementSolver
+from knifegrip.planning.placement import (NOMINAL_FINGERS, PLACEMENT_JOINTS, POSITION_TOLERANCE, Placement,
+                                         PlacementSolver)
 from knifegrip.world.scene import Scene
 from knifegrip.world.shadow_hand import FINGERTIPS
 
@@ -174,6 +175,16 @@ def level_pinch(spec: KnifeSpec, knife_rot: np.ndarray, knife_origin_height: flo
     return _oriented(pinch_at(spec, behind_heel=behind_heel, section_angle=angle), thumb_on_spine)
 
 
+def fingertip_clearance(pinch: Pinch, knife_rot: np.ndarray, knife_origin_height: float) -> float:
+    """The height above the board [m] of the lowest point of the thumb's and the index's tip
+    spheres touching `pinch` (each centred one radius outside its contact, along the handle's
+    outward normal), for the knife turned by `knife_rot` with its origin `knife_origin_height` [m]
+    above the board. The tip caps are part of the hand, so no posture holding the pinch keeps the
+    hand further from the board."""
+    return min(knife_origin_height + (knife_rot @ q)[2] - r * (knife_rot @ n)[2] - r
+               for q, n, r in ((pinch.p1, pinch.n1, FINGERTIPS["th"].radius), (pinch.p2, pinch.n2, FINGERTIPS["ff"].radius)))
+
+
 @lru_cache(maxsize=256)
 def _level_section_angle(spec_json: str, rot_bytes: bytes, knife_origin_height: float, behind_heel: float,
                          thumb_on_spine: bool) -> float:
@@ -181,13 +192,10 @@ def _level_section_angle(spec_json: str, rot_bytes: bytes, knife_origin_height: 
     one for each of its lowering pairs (a tenth of a second each)."""
     spec = KnifeSpec.model_validate_json(spec_json)
     knife_rot = np.frombuffer(rot_bytes).reshape(3, 3)
-    r_th, r_ff = FINGERTIPS["th"].radius, FINGERTIPS["ff"].radius
 
     def clearance(t: float) -> float:
-        p = _oriented(pinch_at(spec, behind_heel=behind_heel, section_angle=t), thumb_on_spine)
-        heights = [knife_origin_height + (knife_rot @ q)[2] - r * (knife_rot @ n)[2] - r
-                   for q, n, r in ((p.p1, p.n1, r_th), (p.p2, p.n2, r_ff))]
-        return min(heights)
+        pinch = _oriented(pinch_at(spec, behind_heel=behind_heel, section_angle=t), thumb_on_spine)
+        return fingertip_clearance(pinch, knife_rot, knife_origin_height)
 
     best = minimize_scalar(lambda t: -clearance(t), bounds=(-np.radians(45), np.radians(45)), method="bounded",
                            options={"xatol": 1e-6})
@@ -259,6 +267,12 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
             pinch = cradle_pinch(spec, knife_rot, height, behind, on_spine, cradle)
         if align_line:
             palm_rot, _ = palm_rotation_for(knife_rot, line_in_palm, point_in_palm, pinch.p2 - pinch.p1)
+        where = f"ℓ {1000 * behind:.0f} mm behind the heel"
+        min_board = MIN_BOARD_CLEARANCE if cradle is None else CRADLE_BOARD_CLEARANCE
+        tips = fingertip_clearance(pinch, knife_rot, height)
+        if tips + POSITION_TOLERANCE < min_board:  # no posture can pass the board check: none solved
+            failures.append(f"{where}: the fingertips on the contacts come within {1000 * tips:.1f} mm of the board")
+            continue
         targets = world_targets(pinch, knife_pos, knife_rot)
         key = (fraction, *(np.asarray(a, dtype=float).tobytes() for a in (line_in_palm, posture)))
         at = np.r_[point_in_palm, (0.0, 0.0) if cradle is None else cradle]
@@ -266,15 +280,13 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
         grasp = solver.solve(targets, palm_rot, start, posture=posture)
         if seeds is not None and grasp.converged:
             seeds.keep(key, at, grasp)
-        where = f"ℓ {1000 * behind:.0f} mm behind the heel"
         if not grasp.converged:
             failures.append(f"{where}: the posture does not reach the contacts "
                             f"({1000 * grasp.position_error_m.max():.2f} mm, {np.degrees(grasp.normal_error_rad.max()):.2f}°)")
             continue
         qpos = placement_qpos(scene, home_qpos, grasp)
         geometry = checker.check(qpos, knife_pos, knife_rot, targets[0][0], targets[1][0], handle_end(spec))
-        problem = _problem(geometry, max_palm_gap,
-                           MIN_BOARD_CLEARANCE if cradle is None else CRADLE_BOARD_CLEARANCE)
+        problem = _problem(geometry, max_palm_gap, min_board)
         if problem:
             failures.append(f"{where}: {problem}")
             continue
@@ -431,5 +443,5 @@ def placement_qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) ->
     return qpos
 
 
-__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "PostureSeeds", "plan_grasp", "world_targets", "plan_grasp_in_families", "palm_rotation_for",
+__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "PostureSeeds", "fingertip_clearance", "plan_grasp", "world_targets", "plan_grasp_in_families", "palm_rotation_for",
            "level_pinch", "cradle_pinch", "placement_qpos", "with_approach"]
