@@ -113,3 +113,27 @@ def test_a_cradle_pinch_planned_from_its_neighbours_posture_is_the_one_planned_c
     assert abs(seeded.psi - cold.psi) < np.radians(0.01)
     assert seeded.window.f_min == pytest.approx(cold.window.f_min, rel=1e-3)
     assert seeded.window.f_max == pytest.approx(cold.window.f_max, rel=1e-3)
+
+
+@pytest.mark.parametrize("knife, mu, eta", [("nakiri", 0.5, 0.05), ("chef", 0.6, 0.03), ("paring", 1.5, 0.04)])
+def test_the_prospect_answers_as_every_pinchs_full_bound_would(knife, mu, eta):
+    # window_prospect bounds a pinch in full only where its paper bounds leave it a chance; its
+    # verdict and its reason (the widest bound's) are those of bounding every pinch in full
+    from knifegrip.planning.pinch_plan import BOUND_SLACK, prospect_pinches, window_bound, window_prospect
+
+    scene, _, params, k_pos, k_rot, _ = _planning_inputs(knife, mu=mu, eta=eta)
+    settings = PinchPlanSettings()
+    best = None
+    for behind, pinch, what in prospect_pinches(scene, settings, k_rot, float(k_pos[2] - scene.config.board.top_z)):
+        w = window_bound(scene, params, settings, k_pos, k_rot, pinch)
+        ratio = w.f_max / w.f_min if w.feasible else 0.0
+        if ratio >= BOUND_SLACK * MIN_WINDOW_RATIO:
+            best = None
+            break
+        if best is None or ratio > best[0]:
+            why = w.reason if not w.feasible else (f"its window {w.f_min:.3g}-{w.f_max:.3g} N is narrower than "
+                                                     f"the thumb force's tracking error (a factor {MIN_WINDOW_RATIO:g})")
+            best = (ratio, f"ℓ {1000 * behind:.0f} mm behind the heel, {what}: {why}")
+    expected = "" if best is None else (
+        f"no pinch of the handle leaves a squeeze window (the widest even on the shortest pivot: {best[1]})")
+    assert window_prospect(scene, params, settings, k_pos, k_rot) == expected

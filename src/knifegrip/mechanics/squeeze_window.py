@@ -207,6 +207,40 @@ def _phase_times(path: PivotMotion, samples: int) -> tuple[Array, Array]:
     )
 
 
+def _paper_bounds(params: ContactForceParams, path: PivotMotion, *, inertia: ArrayLike, f0_margin: float | None,
+                  samples: int, normals: tuple[ArrayLike, ArrayLike] | None) -> tuple:
+    """The paper's bounds of a pivot's window (II-D: the board force and the friction cones):
+    (pivot sample times, the pivot's squeeze lines, the board-force margin, the board bound,
+    the cone bound, the first sample where a cone admits no squeeze or None)."""
+    t_approach, t_pivot = _phase_times(path, samples)
+    pivot_samples = pivot_path_samples(path, t_pivot, inertia=inertia, normals=normals)
+    approach = squeeze_lines(params, pivot_path_samples(path, t_approach, inertia=inertia, normals=normals))
+    pivot = squeeze_lines(params, pivot_samples)
+    if f0_margin is None:
+        # Quasi-statically f0(F = 0) = tau_g / L0, whatever eta is.
+        still = squeeze_lines(params, pivot_samples.quasi_static())
+        f0_margin = F0_MARGIN_FRACTION * max(float(still.a[:, 0].min()), 0.0)
+    margin = max(float(f0_margin), params.f0_min)
+
+    f0 = _f0_bounds(approach, margin).meet(_f0_bounds(pivot, margin))
+    mu_eff = params.kappa * params.mu
+    cone_a, empty_a = _cone_bounds(approach, mu_eff)
+    cone_p, empty_p = _cone_bounds(pivot, mu_eff)
+    cone = cone_a.meet(cone_p)
+    return t_pivot, pivot, margin, f0, cone, empty_a or empty_p
+
+
+def paper_window(params: ContactForceParams, path: PivotMotion, *, inertia: ArrayLike, f0_margin: float | None = None,
+                 samples: int = 200, normals: tuple[ArrayLike, ArrayLike] | None = None) -> tuple[float, float]:
+    """(F_lo, F_hi) [N] of the paper's bounds alone (the board force and the friction cones, as
+    `squeeze_window` computes them, arguments alike): the window without the creep bound, which
+    only narrows it, so `squeeze_window`'s lies inside; F_lo >= F_hi: empty. A fraction of its cost."""
+    _, _, _, f0, cone, _ = _paper_bounds(params, path, inertia=inertia, f0_margin=f0_margin, samples=samples,
+                                         normals=normals)
+    paper = cone.meet(f0)
+    return paper.lo, paper.hi
+
+
 def squeeze_window(
     params: ContactForceParams,
     path: PivotMotion,
@@ -245,21 +279,9 @@ def squeeze_window(
         _check("f0_margin", f0_margin, f0_margin >= 0.0, ">= 0 N")
     _check_samples(samples)
 
-    t_approach, t_pivot = _phase_times(path, samples)
-    pivot_samples = pivot_path_samples(path, t_pivot, inertia=inertia, normals=normals)
-    approach = squeeze_lines(params, pivot_path_samples(path, t_approach, inertia=inertia, normals=normals))
-    pivot = squeeze_lines(params, pivot_samples)
-    if f0_margin is None:
-        # Quasi-statically f0(F = 0) = tau_g / L0, whatever eta is.
-        still = squeeze_lines(params, pivot_samples.quasi_static())
-        f0_margin = F0_MARGIN_FRACTION * max(float(still.a[:, 0].min()), 0.0)
-    margin = max(float(f0_margin), params.f0_min)
-
-    f0 = _f0_bounds(approach, margin).meet(_f0_bounds(pivot, margin))
+    t_pivot, pivot, margin, f0, cone, cone_empty = _paper_bounds(params, path, inertia=inertia, f0_margin=f0_margin,
+                                                                 samples=samples, normals=normals)
     mu_eff = params.kappa * params.mu
-    cone_a, empty_a = _cone_bounds(approach, mu_eff)
-    cone_p, empty_p = _cone_bounds(pivot, mu_eff)
-    cone = cone_a.meet(cone_p)
     psi = relative_angle(path, t_pivot)
     creep = Creep(pivot, psi, params, creep_gain)
     creep_lo, creep_hi, least = creep_interval(creep, edge_margin)
@@ -297,7 +319,7 @@ def squeeze_window(
     )
     if window.feasible:
         return window
-    reason = _reason(window, cone, f0, creep, empty_a or empty_p, mu_eff)
+    reason = _reason(window, cone, f0, creep, cone_empty, mu_eff)
     return dataclasses.replace(window, reason=reason)
 
 
@@ -422,6 +444,7 @@ __all__ = [
     "F0_MARGIN_FRACTION",
     "SqueezeWindow",
     "SqueezeWindowError",
+    "paper_window",
     "choose_squeeze",
     "predicted_creep",
     "squeeze_window",

@@ -35,7 +35,7 @@ from knifegrip.planning.pinch_margins import MIN_WINDOW_RATIO
 from knifegrip.planning.pinch_search import PinchSearch
 from knifegrip.planning.pinch_settings import SEARCH, PinchPlanSettings
 from knifegrip.planning.pinch_window import (BOUND_SAMPLES, PivotWindow, SqueezeRefusal, attemptable, edge_margin,
-                                             fingertip_points, pinch_window, window_bound)
+                                             fingertip_points, paper_bound, pinch_window, window_bound)
 from knifegrip.planning.pivot_path import PivotPath
 from knifegrip.world.fingertip import FingertipPoint
 from knifegrip.world.motors import ActuatorMap
@@ -237,18 +237,45 @@ def window_prospect(scene: Scene, params: ContactForceParams, settings: PinchPla
     The pinches bounded: those the search may take (the level pinch at both ends of the
     crossing's range and `PROSPECT_SAMPLES` Sobol points of the crossing and the section angles:
     the bound does not depend on the palm's orientation), or every crossing the fixed families
-    try, level and, with `cradle_fallback`, cradled."""
-    best: tuple[float, str] | None = None
-    for behind, pinch, what in prospect_pinches(scene, settings, k_rot, float(k_pos[2] - scene.config.board.top_z)):
-        w = window_bound(scene, params, settings, k_pos, k_rot, pinch)
-        ratio = w.f_max / w.f_min if w.feasible else 0.0
-        if ratio >= BOUND_SLACK * MIN_WINDOW_RATIO:
+    try, level and, with `cradle_fallback`, cradled. A pinch whose paper bounds alone
+    (`paper_bound`, without the creep bound, which only narrows the window) leave too narrow a
+    window gets its full bound only when it could still be the widest: the answer and the reason
+    are those of every pinch's full bound, at a fraction of the cost."""
+    wanted = BOUND_SLACK * MIN_WINDOW_RATIO
+    best: tuple[float, int, str] | None = None  # (ratio, order, why) of the widest full bound so far
+    narrow = []  # (paper ratio, order, pinch, description) of the pinches not bounded in full yet
+
+    def widest(ratio: float, order: int) -> bool:
+        return best is None or ratio > best[0] or (ratio == best[0] and order < best[1])
+
+    for order, (behind, pinch, what) in enumerate(
+            prospect_pinches(scene, settings, k_rot, float(k_pos[2] - scene.config.board.top_z))):
+        lo, hi = paper_bound(scene, params, settings, k_pos, k_rot, pinch)
+        if not hi >= wanted * lo:
+            narrow.append((hi / lo if lo < hi else 0.0, order, pinch, f"ℓ {1000 * behind:.0f} mm behind the heel, {what}"))
+            continue
+        ratio, why = _bounded(scene, params, settings, k_pos, k_rot, pinch)
+        if ratio >= wanted:
             return ""
-        if best is None or ratio > best[0]:
-            why = w.reason if not w.feasible else (f"its window {w.f_min:.3g}-{w.f_max:.3g} N is narrower than "
-                                                     f"the thumb force's tracking error (a factor {MIN_WINDOW_RATIO:g})")
-            best = (ratio, f"ℓ {1000 * behind:.0f} mm behind the heel, {what}: {why}")
-    return f"no pinch of the handle leaves a squeeze window (the widest even on the shortest pivot: {best[1]})"
+        if widest(ratio, order):
+            best = (ratio, order, f"ℓ {1000 * behind:.0f} mm behind the heel, {what}: {why}")
+    for paper, order, pinch, where in sorted(narrow, key=lambda n: (-n[0], n[1])):
+        if not widest(paper, order):  # its full bound is no wider than its paper bound
+            break
+        ratio, why = _bounded(scene, params, settings, k_pos, k_rot, pinch)
+        if widest(ratio, order):
+            best = (ratio, order, f"{where}: {why}")
+    return f"no pinch of the handle leaves a squeeze window (the widest even on the shortest pivot: {best[2]})"
+
+
+def _bounded(scene: Scene, params: ContactForceParams, settings: PinchPlanSettings, k_pos: np.ndarray,
+             k_rot: np.ndarray, pinch: Pinch) -> tuple[float, str]:
+    """(F_max / F_min of `pinch`'s `window_bound`, 0 if empty; why it is not attemptable)."""
+    w = window_bound(scene, params, settings, k_pos, k_rot, pinch)
+    ratio = w.f_max / w.f_min if w.feasible else 0.0
+    why = w.reason if not w.feasible else (f"its window {w.f_min:.3g}-{w.f_max:.3g} N is narrower than "
+                                           f"the thumb force's tracking error (a factor {MIN_WINDOW_RATIO:g})")
+    return ratio, why
 
 
 def prospect_pinches(scene: Scene, settings: PinchPlanSettings, k_rot: np.ndarray, height: float):

@@ -17,7 +17,7 @@ from knifegrip.errors import KnifegripError
 from knifegrip.geometry import KnifeSpec, Pinch, mass_properties, pivot_point_candidates
 from knifegrip.mechanics.contact_forces import ContactForceParams
 from knifegrip.mechanics.pinch_strength import PinchStrength, pinch_strength
-from knifegrip.mechanics.squeeze_window import SqueezeWindow, squeeze_window, with_upper_bound
+from knifegrip.mechanics.squeeze_window import SqueezeWindow, paper_window, squeeze_window, with_upper_bound
 from knifegrip.planning.grasp_plan import PSI_RANGE, placement_qpos
 from knifegrip.planning.pinch_margins import MIN_WINDOW_RATIO
 from knifegrip.planning.pinch_settings import PinchPlanSettings
@@ -89,14 +89,27 @@ def window_bound(scene: Scene, params: ContactForceParams, settings: PinchPlanSe
     """A bound on the squeeze window of `pinch` whatever posture holds it: the window of the shortest
     pivot any plan may have (ψ at the least of `PSI_RANGE`, plus the overshoot), which meets fewer
     poses than a longer one, without the motors' bound, on `BOUND_SAMPLES` samples a phase."""
+    spec, mp, path = _shortest_pivot(scene, settings, k_pos, k_rot, pinch)
+    return squeeze_window(params, path, inertia=mp.inertia, edge_margin=edge_margin(spec, pinch),
+                          normals=(pinch.n1, pinch.n2), samples=BOUND_SAMPLES)
+
+
+def paper_bound(scene: Scene, params: ContactForceParams, settings: PinchPlanSettings, k_pos: np.ndarray,
+                k_rot: np.ndarray, pinch: Pinch) -> tuple[float, float]:
+    """(F_lo, F_hi) [N]: `window_bound` without its creep bound (`paper_window`), which contains it."""
+    _, mp, path = _shortest_pivot(scene, settings, k_pos, k_rot, pinch)
+    return paper_window(params, path, inertia=mp.inertia, normals=(pinch.n1, pinch.n2), samples=BOUND_SAMPLES)
+
+
+def _shortest_pivot(scene: Scene, settings: PinchPlanSettings, k_pos: np.ndarray, k_rot: np.ndarray, pinch: Pinch):
+    """(the knife, its mass properties, the pivot path of `window_bound`)."""
     spec = scene.config.knife
     mp = mass_properties(spec)
     psi = PSI_RANGE[0] + np.radians(settings.psi_overshoot_deg)
     _, path, _ = choose_pivot_point(
         pivot_point_candidates(spec), k_rot, k_pos, mp.com, pinch.p1, pinch.p2, phi=np.radians(settings.phi_deg),
         psi=psi, t01=settings.t01, t12=settings.t12, corner_phi=np.radians(settings.corner_phi_deg))
-    return squeeze_window(params, path, inertia=mp.inertia, edge_margin=edge_margin(spec, pinch),
-                          normals=(pinch.n1, pinch.n2), samples=BOUND_SAMPLES)
+    return spec, mp, path
 
 
 def fingertip_points(scene: Scene, placement: Placement) -> tuple[FingertipPoint, FingertipPoint]:
@@ -128,4 +141,4 @@ def edge_margin(spec: KnifeSpec, pinch: Pinch) -> float:
 
 
 __all__ = ["BOUND_SAMPLES", "WINDOW_SAMPLES", "PivotWindow", "SqueezeRefusal", "attemptable", "edge_margin",
-           "fingertip_points", "pinch_window", "window_bound"]
+           "fingertip_points", "paper_bound", "pinch_window", "window_bound"]
