@@ -10,8 +10,9 @@ again (`MAX_MASS`) from the same generator. Each runs phase 1 once
 refused before lifting with the strategy's reason, or a controller failure with its reason.
 With ``--phases all`` each knife runs the whole episode of `knifegrip run` instead (its knife
 written to a knife file), and the table gives issue 4's metrics: the grasp, the phase-2 motion,
-the lift, the hold drift and, with ``--disturbance``, the smallest disturbance limit over the
-knife's weight (forces) and over weight × 0.05 m (torques).
+the lift, the hold drift, with ``--disturbance`` the smallest disturbance limit over the
+knife's weight (forces) and over weight × 0.05 m (torques), and the phase-1 planner's wall time
+(`plan_pinch`, a refusal's included).
 """
 
 from __future__ import annotations
@@ -68,6 +69,28 @@ def one(seed: int) -> str:
             f"{m['torque_saturation_fraction']:.3f} | {verdict} | {'' if ok else reason[:110]} |")
 
 
+def timed_planning() -> list[float]:
+    """Wall times [s] of every `plan_pinch` call from now on in this process (phase 1's planning,
+    refusals included), appended to the returned list: the planner as `pivot_phases` calls it."""
+    import time  # noqa: PLC0415 (in the worker)
+
+    import knifegrip.phases.pivot_phases as phases  # noqa: PLC0415
+
+    times: list[float] = []
+    plan = getattr(phases.plan_pinch, "__wrapped__", phases.plan_pinch)
+
+    def timed(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return plan(*args, **kwargs)
+        finally:
+            times.append(time.perf_counter() - start)
+
+    timed.__wrapped__ = plan
+    phases.plan_pinch = timed
+    return times
+
+
 def one_episode(seed: int, disturbance: bool, pinch_family: str = "auto") -> str:
     import tempfile  # noqa: PLC0415 (in the worker)
     from pathlib import Path  # noqa: PLC0415
@@ -83,6 +106,7 @@ def one_episode(seed: int, disturbance: bool, pinch_family: str = "auto") -> str
         path = Path(tmp) / f"{spec.name}.toml"
         path.write_text(tomli_w.dumps(spec.model_dump(mode="json")))
         scenario = Scenario(knife=str(path), phases="all", disturbance=disturbance, pivot={"pinch_family": pinch_family})
+        planning = timed_planning()
         r = run_scenario(scenario, out=None)
     m, b, h = r["metrics"], spec.blade, spec.handle
     weight = knife_weight(r)
@@ -103,7 +127,8 @@ def one_episode(seed: int, disturbance: bool, pinch_family: str = "auto") -> str
     return (f"| {seed} | {b.tip} | {h.shape} | {1000 * b.length:.0f} × {1000 * b.height:.0f} | "
             f"{1000 * h.length:.0f} × {1000 * h.height:.0f} × {1000 * h.thickness:.0f} | {r['pinch'].get('family', '–') if r.get('pinch') else '–'} | "
             f"{verdict} | {m.get('grasp_type') or '–'} | {mm_deg('phase2_knife_motion_m', 'phase2_knife_motion_deg')} | "
-            f"{lift} | {mm_deg('hold_drift_m', 'hold_drift_deg')} | {ratios} | {'' if r['success'] else r['reason'][:110]} |")
+            f"{lift} | {mm_deg('hold_drift_m', 'hold_drift_deg')} | {ratios} | {sum(planning):.1f} | "
+            f"{'' if r['success'] else r['reason'][:110]} |")
 
 
 def main() -> None:
@@ -120,8 +145,8 @@ def main() -> None:
     seeds = range(args.seed, args.seed + args.knives)
     if args.phases == "all":
         print("| seed | tip | handle | blade [mm] | handle [mm] | pinch | verdict | grasp | phase-2 motion mm / ° "
-              "| lift mm | hold drift mm / ° | least limit / target (force / torque) | reason |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+              "| lift mm | hold drift mm / ° | least limit / target (force / torque) | planning s | reason |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         jobs, extra = one_episode, [[args.disturbance] * args.knives, [args.pinch_family] * args.knives]
     else:
         print("| seed | tip | handle | blade [mm] | handle [mm] | mass [kg] | window [N] | squeeze [N] | slip [mm] "
