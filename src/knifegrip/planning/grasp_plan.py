@@ -274,9 +274,11 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
             failures.append(f"{where}: the fingertips on the contacts come within {1000 * tips:.1f} mm of the board")
             continue
         targets = world_targets(pinch, knife_pos, knife_rot)
-        key = (fraction, *(np.asarray(a, dtype=float).tobytes() for a in (line_in_palm, posture)))
-        at = np.r_[point_in_palm, (0.0, 0.0) if cradle is None else cradle]
-        start = arm_start if seeds is None else seeds.start(key, at, arm_start)
+        start = arm_start
+        if seeds is not None:
+            key = (fraction, *(np.asarray(a, dtype=float).tobytes() for a in (line_in_palm, posture)))
+            at = np.r_[point_in_palm, (0.0, 0.0) if cradle is None else cradle]
+            start = seeds.start(key, at, arm_start)
         grasp = solver.solve(targets, palm_rot, start, posture=posture)
         if seeds is not None and grasp.converged:
             seeds.keep(key, at, grasp)
@@ -306,8 +308,9 @@ class PostureSeeds:
     """Solved pinch postures to start the next solve of a neighbouring pinch from (`plan_grasp`'s
     `seeds`): the cradle fallback plans a dozen pinches that differ by a few degrees on the handle's
     section or in the palm's roll, and a cold posture solve crawls along the shallow valley the arm's
-    redundancy leaves (800-1700 evaluations where a neighbour's posture converges in 20-200, the same
-    optimum to 1e-6 rad). A pinch is found by its family's key (ℓ position, ℓ in the palm, nominal
+    redundancy leaves (800-1700 evaluations where a neighbour's posture converges in 20-400, to the
+    same optimum within about 1e-6 rad; where the arm has a second branch of equal cost, a warm start
+    can end on the other, a posture as valid as the cold one). A pinch is found by its family's key (ℓ position, ℓ in the palm, nominal
     posture) and placed by its coordinates (the palm's point direction and the cradle's lowering,
     both in radians); its start is the nearest kept posture of its key."""
 

@@ -188,8 +188,8 @@ def cradle_fallback(scene: Scene, motors: ActuatorMap, params: ContactForceParam
     The width is F_max / F_min: the squeeze, their geometric mean, then has the same ratio to
     spare on both sides. The pairs are planned without their approach postures; those of the best
     pair are solved last, and a pair whose approach does not converge gives way to the next best.
-    Each pair's posture solves start from the last pair's postures (`PostureSeeds`), which lie a few
-    degrees away on the handle's section."""
+    Each pair's posture solves start from the nearest solved pair's postures (`PostureSeeds`), a few
+    degrees away on the handle's section or in the palm's roll."""
     if scene.config.knife.handle.shape == "box":
         return None
     found: list[PinchPlan] = []
@@ -250,15 +250,16 @@ def window_prospect(scene: Scene, params: ContactForceParams, settings: PinchPla
 
     for order, (behind, pinch, what) in enumerate(
             prospect_pinches(scene, settings, k_rot, float(k_pos[2] - scene.config.board.top_z))):
+        where = f"ℓ {1000 * behind:.0f} mm behind the heel, {what}"
         lo, hi = paper_bound(scene, params, settings, k_pos, k_rot, pinch)
         if not hi >= wanted * lo:
-            narrow.append((hi / lo if lo < hi else 0.0, order, pinch, f"ℓ {1000 * behind:.0f} mm behind the heel, {what}"))
+            narrow.append((hi / lo if lo < hi else 0.0, order, pinch, where))
             continue
         ratio, why = _bounded(scene, params, settings, k_pos, k_rot, pinch)
         if ratio >= wanted:
             return ""
         if widest(ratio, order):
-            best = (ratio, order, f"ℓ {1000 * behind:.0f} mm behind the heel, {what}: {why}")
+            best = (ratio, order, f"{where}: {why}")
     for paper, order, pinch, where in sorted(narrow, key=lambda n: (-n[0], n[1])):
         if not widest(paper, order):  # its full bound is no wider than its paper bound
             break
