@@ -271,7 +271,8 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
         min_board = MIN_BOARD_CLEARANCE if cradle is None else CRADLE_BOARD_CLEARANCE
         tips = fingertip_clearance(pinch, knife_rot, height)
         if tips + POSITION_TOLERANCE < min_board:  # no posture can pass the board check: none solved
-            failures.append(f"{where}: the fingertips on the contacts come within {1000 * tips:.1f} mm of the board")
+            failures.append(f"{where}: the fingertips on the contacts come within {1000 * tips:.2f} mm of the board "
+                            f"({1000 * min_board:g} mm needed)")
             continue
         targets = world_targets(pinch, knife_pos, knife_rot)
         start = arm_start
@@ -418,9 +419,11 @@ def _solve_offset(solver: PlacementSolver, targets, moved, palm_rot: np.ndarray,
 
 def _problem(g: PivotGeometry, max_palm_gap: float | None = None, min_board: float = MIN_BOARD_CLEARANCE) -> str:
     if g.start_clearance["hand-knife"] < MIN_KNIFE_CLEARANCE:
-        return f"a hand link comes within {1000 * g.start_clearance['hand-knife']:.1f} mm of the knife"
+        return (f"a hand link comes within {1000 * g.start_clearance['hand-knife']:.2f} mm of the knife "
+                f"({1000 * MIN_KNIFE_CLEARANCE:g} mm needed)")
     if g.start_clearance["hand-board"] < min_board:
-        return f"the hand comes within {1000 * g.start_clearance['hand-board']:.1f} mm of the board"
+        return (f"the hand comes within {1000 * g.start_clearance['hand-board']:.2f} mm of the board "
+                f"({1000 * min_board:g} mm needed)")
     if not np.isfinite(g.psi):
         return "the handle never meets the hand while pivoting"
     if not PSI_RANGE[0] <= g.psi <= PSI_RANGE[1]:
@@ -430,7 +433,8 @@ def _problem(g: PivotGeometry, max_palm_gap: float | None = None, min_board: flo
                 f"{np.degrees(g.psi_near):.1f}° to {np.degrees(g.psi):.1f}°): where it meets the hand is ill-defined")
     short = {f: m for f, m in g.reach_margin.items() if m < MIN_REACH}
     if short:
-        return "fingers " + ", ".join(f"{f} ({1000 * m:.1f} mm)" for f, m in short.items()) + " cannot reach the handle at ψ"
+        return ("fingers " + ", ".join(f"{f} ({1000 * m:.1f} mm)" for f, m in short.items())
+                + f" cannot reach the handle at ψ ({1000 * MIN_REACH:g} mm into it needed)")
     if max_palm_gap is not None and not g.palm_gap <= max_palm_gap:
         return f"the handle ends {1000 * g.palm_gap:.1f} mm from the palm at ψ (at most {1000 * max_palm_gap:.1f} mm)"
     return ""

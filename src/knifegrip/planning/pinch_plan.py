@@ -139,7 +139,7 @@ def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, se
                 planned = plan_one_pinch(scene, motors, params, replace(settings, pinch_families=after), k_pos,
                                          k_rot, home_qpos, arm_q)
             except GraspPlanError as last:
-                raise GraspPlanError(f"{exc} Nor the search: {searched} Nor {last}") from exc
+                raise GraspPlanError(f"{exc} Nor the search: {str(searched).rstrip('.')}. Nor {last}") from exc
     if settings.cradle_fallback and not attemptable(planned.window):
         # The level pinch leaves no squeeze window: try pinches lower on the section.
         planned = cradle_fallback(scene, motors, params, settings, k_pos, k_rot, home_qpos, arm_q) or planned
