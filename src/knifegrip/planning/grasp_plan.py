@@ -181,8 +181,8 @@ def fingertip_clearance(pinch: Pinch, knife_rot: np.ndarray, knife_origin_height
     outward normal), for the knife turned by `knife_rot` with its origin `knife_origin_height` [m]
     above the board. The tip caps are part of the hand, so no posture holding the pinch keeps the
     hand further from the board."""
-    return min(knife_origin_height + (knife_rot @ q)[2] - r * (knife_rot @ n)[2] - r
-               for q, n, r in ((pinch.p1, pinch.n1, FINGERTIPS["th"].radius), (pinch.p2, pinch.n2, FINGERTIPS["ff"].radius)))
+    tips = ((pinch.p1, pinch.n1, FINGERTIPS["th"].radius), (pinch.p2, pinch.n2, FINGERTIPS["ff"].radius))
+    return min(knife_origin_height + (knife_rot @ q)[2] - r * (knife_rot @ n)[2] - r for q, n, r in tips)
 
 
 @lru_cache(maxsize=256)
@@ -450,5 +450,6 @@ def placement_qpos(scene: Scene, home_qpos: np.ndarray, placement: Placement) ->
     return qpos
 
 
-__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "PostureSeeds", "fingertip_clearance", "plan_grasp", "world_targets", "plan_grasp_in_families", "palm_rotation_for",
-           "level_pinch", "cradle_pinch", "placement_qpos", "with_approach"]
+__all__ = ["PINCH_FAMILIES", "GraspPlan", "GraspPlanError", "PostureSeeds", "cradle_pinch", "fingertip_clearance",
+           "level_pinch", "palm_rotation_for", "placement_qpos", "plan_grasp", "plan_grasp_in_families",
+           "with_approach", "world_targets"]
