@@ -111,3 +111,37 @@ def test_pivot_settings_pass_the_family_to_the_planner():
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
     run = run_pivot(scene, PivotSettings(plan_options={**PINCH_FAMILIES["fingers"], "max_palm_gap": 0.005}))
     assert not run.success and "from the palm at ψ" in run.reason
+
+
+@pytest.mark.parametrize("finger", ["mf", "rf", "lf"])
+def test_the_compiled_reach_is_a_direct_loop_over_the_grid_bit_for_bit(chef, finger):
+    # `reach_depth` (one compiled loop) against the grid written out with the bindings: the same
+    # kinematics and distances, the same deepest penetration to the last bit
+    import mujoco
+
+    from knifegrip.planning.grasp_plan import placement_qpos
+    from knifegrip.planning.pivot_geometry import REACH_GRID, PivotGeometryChecker, _turned
+
+    (scene, kpos, krot, qpos, _), plan = chef
+    checker = PivotGeometryChecker(scene.model)
+    g = plan.geometry
+    pos, rot = _turned(kpos, krot, kpos + krot @ plan.pinch.p1, g.rotation_axis, g.psi)
+    full = placement_qpos(scene, qpos, plan.grasp)
+    reach = checker._reach(full, pos, rot, finger)
+    assert reach == g.reach_margin[finger]
+    m = checker.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = checker.data.qpos  # the knife turned to psi, the hand in its posture
+    prefix = f"rh_{finger.upper()}"
+    joints = {k: int(m.joint(f"{prefix}J{k}").qposadr[0]) for k in (4, 3, 2, 1)}
+    d.qpos[joints[4]], d.qpos[joints[3]], d.qpos[joints[2]], d.qpos[joints[1]] = (full[joints[k]] for k in (4, 3, 2, 1))
+    geoms = [i for i in range(m.ngeom) if m.geom(i).name.startswith(f"rh_C_{finger}")]
+    handle = m.geom("knife_handle").id
+    best = -np.inf
+    for j4 in np.linspace(*m.joint(f"{prefix}J4").range, REACH_GRID[0]):
+        for j3 in np.linspace(0.0, m.joint(f"{prefix}J3").range[1], REACH_GRID[1]):
+            for j2 in np.linspace(0.0, m.joint(f"{prefix}J2").range[1], REACH_GRID[2]):
+                d.qpos[joints[4]], d.qpos[joints[3]], d.qpos[joints[2]], d.qpos[joints[1]] = j4, j3, j2, j2
+                mujoco.mj_kinematics(m, d)
+                best = max(best, -min(mujoco.mj_geomDistance(m, d, k, handle, 0.2, None) for k in geoms))
+    assert reach == best

@@ -20,7 +20,8 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from knifegrip.world.shadow_hand import FINGER_JOINTS
+from knifegrip import jit
+from knifegrip.mujoco_c import mj_geomDistance, mj_kinematics
 
 PIVOT_STEP = np.radians(0.25)
 """Step of the fixed families' ψ sweep [rad], and the least step of the search's, which advances
@@ -111,6 +112,7 @@ class PivotGeometryChecker:
         self._fromto = np.zeros(6)
         self._rot: np.ndarray | None = None
         self._quat = np.zeros(4)
+        self._reach_depth = jit.compiled(reach_depth)
 
     def _distance(self, g1: int, g2: int) -> float:
         return float(mujoco.mj_geomDistance(self.model, self.data, g1, g2, _DISTANCE_CUTOFF, self._fromto))
@@ -197,24 +199,43 @@ class PivotGeometryChecker:
 
     def _reach(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray, finger: str,
                grid: tuple[int, int, int] = REACH_GRID) -> float:
-        """Deepest penetration into the handle over a grid of the finger's flexion [m]."""
+        """Deepest penetration into the handle over a grid of the finger's flexion [m] (one
+        compiled loop, `reach_depth`)."""
         m = self.model
-        joints = [m.joint(n) for n in FINGER_JOINTS[finger]]
-        geoms = [g for g in self._hand if m.geom(g).name.split("_C_")[1].startswith(finger)]
-        adr = {j.name: int(j.qposadr[0]) for j in joints}
-        q = qpos.copy()
-        best = -np.inf
         prefix = f"rh_{finger.upper()}"
+        geoms = np.array([g for g in self._hand if m.geom(g).name.split("_C_")[1].startswith(finger)], dtype=np.int64)
+        adr = np.array([int(m.joint(f"{prefix}J{k}").qposadr[0]) for k in (4, 3, 2, 1)], dtype=np.int64)
         abduction = m.joint(f"{prefix}J4").range
-        for j4 in np.linspace(abduction[0], abduction[1], grid[0]):
-            for j3 in np.linspace(0.0, m.joint(f"{prefix}J3").range[1], grid[1]):
-                for j2 in np.linspace(0.0, m.joint(f"{prefix}J2").range[1], grid[2]):
-                    q[adr[f"{prefix}J4"]], q[adr[f"{prefix}J3"]] = j4, j3
-                    q[adr[f"{prefix}J2"]] = q[adr[f"{prefix}J1"]] = j2
-                    self._set(q, knife_pos, knife_rot)
-                    depth = -min(self._distance(g, self._handle) for g in geoms)
-                    best = max(best, depth)
-        return float(best)
+        j4s = np.linspace(abduction[0], abduction[1], grid[0])
+        j3s = np.linspace(0.0, m.joint(f"{prefix}J3").range[1], grid[1])
+        j2s = np.linspace(0.0, m.joint(f"{prefix}J2").range[1], grid[2])
+        self._set(qpos, knife_pos, knife_rot)  # the knife's pose and the rest of the hand, once
+        return float(self._reach_depth(m._address, self.data._address, self.data.qpos, adr, j4s, j3s, j2s, geoms,
+                                       self._handle, _DISTANCE_CUTOFF, self._fromto))
+
+
+def reach_depth(m, d, qpos, adr, j4s, j3s, j2s, geoms, handle, cutoff, fromto) -> float:
+    """The deepest penetration [m] of the geoms `geoms` into the geom `handle` over the grid
+    `j4s` × `j3s` × `j2s` of a finger's joints (qpos addresses `adr`: J4, J3, J2 and J1 = J2), the
+    rest of the simulation's qpos as it is (MuJoCo's kinematics and mj_geomDistance up to `cutoff`
+    on the addresses m, d; the least distance and the greatest depth as Python's min and max)."""
+    best = -np.inf
+    for a in range(j4s.shape[0]):
+        for b in range(j3s.shape[0]):
+            for c in range(j2s.shape[0]):
+                qpos[adr[0]], qpos[adr[1]] = j4s[a], j3s[b]
+                qpos[adr[2]] = j2s[c]
+                qpos[adr[3]] = j2s[c]
+                mj_kinematics(m, d)
+                nearest = mj_geomDistance(m, d, geoms[0], handle, cutoff, fromto)
+                for i in range(1, geoms.shape[0]):
+                    dist = mj_geomDistance(m, d, geoms[i], handle, cutoff, fromto)
+                    if dist < nearest:
+                        nearest = dist
+                depth = -nearest
+                if depth > best:
+                    best = depth
+    return best
 
 
 def _on_grid(gap) -> tuple[float, float]:
