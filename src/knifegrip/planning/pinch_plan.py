@@ -68,21 +68,38 @@ class PinchPlan:
     plan: GraspPlan
     psi: float
     """The pivot's planned turn K1 -> K2, past the first touch by `psi_overshoot_deg` [rad]."""
-    point_k: np.ndarray
-    """The point the knife pivots about, knife frame [m]."""
-    path: PivotPath
-    phi: float
-    """The tilt K0 -> K1 of the chosen pivot point [rad]."""
-    window: SqueezeWindow
-    strength: PinchStrength
-    thumb: FingertipPoint
-    index: FingertipPoint
+    pivot: PivotWindow
+    """The pivot `pinch_window` (or the search) found for `plan` at `psi`, and its window."""
 
-    @classmethod
-    def of(cls, plan: GraspPlan, psi: float, pivot: PivotWindow) -> PinchPlan:
-        """`plan` turned to `psi` with the pivot and window `pinch_window` (or the search) found."""
-        return cls(plan, psi, pivot.point_k, pivot.path, pivot.phi, pivot.window, pivot.strength, pivot.thumb,
-                   pivot.index)
+    @property
+    def point_k(self) -> np.ndarray:
+        """The point the knife pivots about, knife frame [m]."""
+        return self.pivot.point_k
+
+    @property
+    def path(self) -> PivotPath:
+        return self.pivot.path
+
+    @property
+    def phi(self) -> float:
+        """The tilt K0 -> K1 of the chosen pivot point [rad]."""
+        return self.pivot.phi
+
+    @property
+    def window(self) -> SqueezeWindow:
+        return self.pivot.window
+
+    @property
+    def strength(self) -> PinchStrength:
+        return self.pivot.strength
+
+    @property
+    def thumb(self) -> FingertipPoint:
+        return self.pivot.thumb
+
+    @property
+    def index(self) -> FingertipPoint:
+        return self.pivot.index
 
 
 def _planned_psi(plan: GraspPlan, settings: PinchPlanSettings) -> float:
@@ -119,7 +136,7 @@ def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, se
             raise SqueezeRefusal(why)
     if settings.searched:
         plan, pivot, _ = PinchSearch(scene, motors, params, settings, k_pos, k_rot, home_qpos, arm_q).plan()
-        return PinchPlan.of(plan, _planned_psi(plan, settings), pivot)
+        return PinchPlan(plan, _planned_psi(plan, settings), pivot)
     before, after = _around_search(settings.pinch_families)
     try:
         if not before:
@@ -166,7 +183,7 @@ def plan_one_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams
     # Drive the pivot a little past the first touch so the handle seats on the hand.
     psi = _planned_psi(plan, settings)
     pivot = pinch_window(scene, motors, params, settings, k_pos, k_rot, home_qpos, plan.pinch, plan.grasp, psi)
-    return PinchPlan.of(plan, psi, pivot)
+    return PinchPlan(plan, psi, pivot)
 
 
 def _around_search(families: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[str, ...]]:
