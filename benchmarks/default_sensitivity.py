@@ -23,7 +23,7 @@ KNIVES = ("chef", "santoku", "paring", "utility", "bread", "cleaver", "nakiri")
 KEYS = (
     "grasp.wrap_speed", "grasp.wrap_squeeze_N", "grasp.cage_margin_deg", "grasp.tighten_wrap_torque_Nm",
     "grasp.lift_squeeze_N", "grasp.lift_wrap_torque_Nm", "grasp.lift_duration", "grasp.present_duration",
-    "grasp.hold_stiffness_Nm_per_rad", "GraspSettings.seat_travel", "pivot.kappa", "pivot.psi_overshoot_deg",
+    "grasp.hold_stiffness_Nm_per_rad", "GraspSettings.seat_speed", "pivot.kappa", "pivot.psi_overshoot_deg",
     "pivot.seat_deg", "pivot.phi_deg", "pivot.steer_ki_per_newton", "timing.t01", "timing.t12",
 )  # fmt: skip
 FACTORS = (0.5, 1.5)

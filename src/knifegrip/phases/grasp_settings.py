@@ -136,8 +136,13 @@ class GraspSettings:
     the tighten's press rolls the handle toward the palm but ends with the palm 0.3 mm off it
     and the ring and little fingers off the handle; seated and rewrapped it is held by the palm
     and all five digits. A power grasp after the tighten skips both (the other built-ins)."""
-    seat_travel: float = 0.003
-    """[m] Farthest the palm moves toward the handle in `palm_seat` (paring at μ = 1.5: 2.2 mm)."""
+    seat_travel: float | None = None
+    """[m] Farthest the palm moves toward the handle in `palm_seat`; None: `seat.PALM_REACH`, as
+    far as the seat aims at all. Its stops are physical: the palm's touch, or the knife moving
+    with the palm past `release_still_m` (paring at μ = 1.5: 2.2 mm of travel to the touch). A
+    fixed 3 mm stopped the palm short of taller handles (25-30 mm high): they move a little with
+    the palm before it touches, 3.3-4.4 mm of travel, although the model senses a 0.4-0.7 mm gap
+    at the seat's start (docs/decisions.md)."""
     seat_speed: float = 0.002
     """[m/s]"""
     seat_dwell: float = 0.2

@@ -59,11 +59,11 @@ def seat(ep: GraspEpisode, run: Callable[[Phase], PhaseRecord]) -> tuple[str, di
     return "rewrap", rewrap.stops
 
 
-def palm_to_handle(ep: GraspEpisode, reach: float = PALM_REACH) -> np.ndarray | None:
+def palm_to_handle(ep: GraspEpisode, reach: float = PALM_REACH) -> tuple[np.ndarray, float] | None:
     """Unit direction (world) from the palm's point nearest the knife to the knife's nearest
-    point, in the controller's own model: the robot at its encoders and the knife at its vision
-    pose (its shape is known, as the planner knows it), in a scratch copy of the robot model's
-    data. None if no palm link is within `reach` [m] of the knife."""
+    point, and that gap [m], in the controller's own model: the robot at its encoders and the
+    knife at its vision pose (its shape is known, as the planner knows it), in a scratch copy of
+    the robot model's data. None if no palm link is within `reach` [m] of the knife."""
     m = ep.robot.model
     d = mujoco.MjData(m)
     d.qpos[:] = ep.robot.data.qpos
@@ -80,12 +80,13 @@ def palm_to_handle(ep: GraspEpisode, reach: float = PALM_REACH) -> np.ndarray | 
             span = fromto[3:] - fromto[:3]
             if 0.0 < gap < best and np.linalg.norm(span) > 1e-9:
                 best, direction = gap, span / np.linalg.norm(span)
-    return direction
+    return None if direction is None else (direction, best)
 
 
 class PalmSeat(OnBoardPhase):
     """The arm moves the palm toward the handle (`palm_to_handle`, else along the palm normal)
-    at `seat_speed`, at most `seat_travel`, until a palm link senses the knife, then dwells. The
+    at `seat_speed` until a palm link senses the knife, then dwells; at most `seat_travel`
+    (default `PALM_REACH`), and no further once the knife moves with the palm. The
     thumb's and the index's fingertip targets stay where they are in the world (the palm moves,
     not the knife); fingers 3-5 keep their joint targets. The palm stops advancing if the knife
     moves more than `release_still_m` / `_deg` relative to the board (issue 4's bound until the
@@ -103,12 +104,17 @@ class PalmSeat(OnBoardPhase):
     def enter(self, ep: GraspEpisode, t: float) -> None:
         super().enter(ep, t)
         s = self.s
-        self.timeout = s.seat_travel / s.seat_speed + s.seat_dwell + 0.5
         self.slots = [ep.slot[n] for n in PALM_LINKS]
         self.p0, self.R = ep.palm_target.position.copy(), ep.palm_target.rotation.copy()
         toward = palm_to_handle(ep)
-        self.normal = self.R @ np.array([0.0, -1.0, 0.0]) if toward is None else toward
+        if toward is None:
+            self.normal, gap = self.R @ np.array([0.0, -1.0, 0.0]), None
+        else:
+            self.normal, gap = toward
+        self.limit = PALM_REACH if s.seat_travel is None else s.seat_travel
+        self.timeout = self.limit / s.seat_speed + s.seat_dwell + 0.5
         ep.notes.seat["direction_in_palm"] = (self.R.T @ self.normal).tolist()
+        ep.notes.seat["sensed_gap_m"] = gap
         c = ep.cmd_palm
         self.thumb_w, self.index_w = self.p0 + self.R @ c["thumb_point"], self.p0 + self.R @ c["index_point"]
         self.board = ep.board_mark()
@@ -119,7 +125,7 @@ class PalmSeat(OnBoardPhase):
     def target(self, ep: GraspEpisode, t: float) -> PoseTarget:
         s, c, R = self.s, ep.cmd_palm, self.R
         if self.stop is None:
-            self.travel = min(s.seat_speed * (t - self.start), s.seat_travel)
+            self.travel = min(s.seat_speed * (t - self.start), self.limit)
         p = self.p0 + self.travel * self.normal
         c["thumb_point"], c["index_point"] = R.T @ (self.thumb_w - p), R.T @ (self.index_w - p)
         ep.palm_target = still(p, R)
@@ -133,7 +139,7 @@ class PalmSeat(OnBoardPhase):
                 self.why = "the palm touches the handle"
             elif moved > self.bound_m or turned > s.release_still_deg:
                 self.why = "the knife moved with the palm"
-            elif self.travel >= s.seat_travel - 1e-12:
+            elif self.travel >= self.limit - 1e-12:
                 self.why = "full travel, no palm touch"
             if self.why:
                 self.stop = ep.t

@@ -45,8 +45,9 @@ PSI_SCALE = np.radians(3.0)
 """Scale of ψ's margin from the ends of `PSI_RANGE` [rad]: the judge accepts a pivot that stops
 within 3° of the planned ψ."""
 PALM_SEAT_TRAVEL = 0.003
-"""Largest handle-palm gap at ψ a power grasp closes [m]: phase 2's palm seat moves the palm at
-most this far onto the handle (`GraspSettings.seat_travel`). Its scale too."""
+"""Largest handle-palm gap at ψ the search accepts for a power grasp [m], and its scale: the
+pivot ends that close to the palm, and phase 2's palm seat (`GraspSettings.seat_travel`) moves
+the palm on until it touches, 0.5-4.4 mm on the built-ins and taller random handles."""
 FLOOR = -10.0
 """Lowest margin reported: an empty window or a pivot that never meets the hand is this far out
 (keeps the search's objective finite)."""
