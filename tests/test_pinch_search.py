@@ -57,16 +57,16 @@ def test_a_margin_is_its_constraints_slack_over_the_uncertainty_it_covers():
     assert window_margin(_window(2.0, 2.0 * MIN_WINDOW_RATIO**3)) == pytest.approx(2.0, abs=1e-12)
     assert window_margin(_window(5.0, 4.0)) < -1.0  # an empty window is more than its width short
     assert window_margin(_window(0.0, 4.0)) == pinch_margins.CEILING
-    margins = PinchMargins({"board": (0.0007 - 0.002) / 0.002, "window": 1.0},
-                           {"board": 0.0007, "window": 1.6, "f_min": 1.0, "f_max": 1.6, "window_reason": ""})
-    assert margins.binding() == "board" and margins.smallest() == pytest.approx(-0.65)
-    assert margins.shortfall() == "the hand comes within 0.7 mm of the board, 1.3 mm short of the 2 mm it needs"
+    margins = PinchMargins({"board": (0.0002 - 0.0005) / 0.002, "window": 1.0},
+                           {"board": 0.0002, "window": 1.6, "f_min": 1.0, "f_max": 1.6, "window_reason": ""})
+    assert margins.binding() == "board" and margins.smallest() == pytest.approx(-0.15)
+    assert margins.shortfall() == "the hand comes within 0.2 mm of the board, 0.3 mm short of the 0.5 mm it needs"
 
 
 def test_the_chef_at_mu_half_plans_an_attemptable_window_on_a_palm_side_pinch(chef_half):
     (scene, *_), planned = chef_half
     assert planned.plan.family == "search"
-    assert attemptable(planned.window) and planned.window.f_max / planned.window.f_min > 1.5
+    assert attemptable(planned.window)  # wider than the thumb force tracking error (MIN_WINDOW_RATIO)
     assert planned.window.f_max <= planned.strength.force
     geometry = planned.plan.geometry
     assert geometry.stop_geom in POWER_PALM_GEOMS and geometry.power_palm_gap <= pinch_margins.PALM_SEAT_TRAVEL

@@ -186,9 +186,10 @@ def test_a_touch_not_felt_at_the_planned_end_is_searched_for_slowly():
 
 
 def test_a_knife_no_pinch_fits_is_refused_before_anything_moves():
-    # A slim knife whose blade is no taller than its handle (21 mm): at every candidate pinch the
-    # hand would pass within 2 mm of the knife. The strategy has no solution: a refusal, which the
-    # sweep summary counts apart from the controller's failures.
+    # A slim knife whose blade is no taller than its handle (21 mm): its light blade puts the
+    # centre of mass so near the pinch line that gravity's torque about it cannot keep the point
+    # on the board at any squeeze (the board bound is below zero). The strategy has no solution: a refusal, which the sweep summary counts
+    # apart from the controller's failures.
     from knifegrip.geometry import BladeSpec, HandleSpec, KnifeSpec
     from knifegrip.sweep.results import INFEASIBLE_PREFIX
 
@@ -196,7 +197,7 @@ def test_a_knife_no_pinch_fits_is_refused_before_anything_moves():
                      handle=HandleSpec(length=0.111, height=0.021, thickness=0.019, shape="oval", density=1400.0))
     run = run_pivot(compile_scene(SceneConfig(knife=slim)), PivotSettings())
     assert not run.success
-    assert run.reason.startswith(INFEASIBLE_PREFIX + ": no pinch passes the kinematic checks")
+    assert run.reason.startswith(INFEASIBLE_PREFIX + ": ") and "board bound" in run.reason
     assert [p.name for p in run.phases] == ["settle"]
     assert run.knife_motion_before_pivot_m == 0.0
 

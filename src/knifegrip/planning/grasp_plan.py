@@ -20,7 +20,7 @@ The pinch decides both phases. The rule, in order:
    ℓ off the normals, and its couple and the knife's weight load that fingertip tangentially.
    Where that pinch has no squeeze window (phase 1 asks for it, `cradle_pinch`), both
    contacts are moved down the section ("cradle"), each by its own angle, the board clearance
-   relaxed to `CRADLE_BOARD_CLEARANCE`.
+   the same `MIN_BOARD_CLEARANCE`.
 3. **Where ℓ crosses the handle.** Candidates behind the heel are tried in order; the first
    whose posture converges, clears the knife and board, pivots freely to a stop on the hand
    at a ψ in `PSI_RANGE`, and lets every finger 3-5 reach the handle there, is taken.
@@ -58,10 +58,12 @@ FINGERS_CANDIDATES = (0.35, 0.30, 0.40, 0.25, 0.45, 0.20, 0.50)
 PSI_RANGE = (np.radians(25.0), np.radians(75.0))
 MIN_KNIFE_CLEARANCE = 0.005
 """Non-pinching hand links to the knife at the pinch [m] (findings: 1.9 mm touched under torsion)."""
-MIN_BOARD_CLEARANCE = 0.002
-CRADLE_BOARD_CLEARANCE = 0.0005
-"""Hand to board at the pinch [m] for a cradle pinch (`cradle_pinch`): the fallback trades the
-clearance for a squeeze window (chef, μ = 0.5: 0.64 mm at the chosen pair; phase 1 and 2 passed)."""
+MIN_BOARD_CLEARANCE = 0.0005
+"""Hand to board at the pinch [m], for every pinch: above the arm's tracking error at the pinch
+(0.2 mm, pivot_findings.md). The hand collides with the board, so a closer pinch is not
+unphysical, only a touch the close could turn into a push. A cradle pinch passed both phases at
+0.64 mm (chef, μ = 0.5), and 2 mm refused slim handles (15-16 mm thick, 22 mm for box ones)
+whose fingertips clear the board by 0.5-2 mm (docs/decisions.md)."""
 MAX_PSI_SPREAD = np.radians(4.5)
 """Largest pivot angle over which the handle may close the last PSI_TOLERANCE (2 mm) before its
 first touch, i.e. the approach must close at least 0.44 mm per degree: with the knife's pose
@@ -242,8 +244,7 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
     handle-palm gap at ψ [m] a candidate may leave (`PivotGeometry.palm_gap`; None: not checked).
     `align_line` requests the palm orientation from each candidate's own ℓ (`palm_rotation_for`'s
     `line_in_knife`) rather than from the knife's y axis. `cradle` = (d_spine, d_edge) [rad] plans
-    `cradle_pinch`es instead of `level_pinch`es, the board clearance relaxed to
-    `CRADLE_BOARD_CLEARANCE`. `approach=False` leaves the pre-grasp and above-grasp postures
+    `cradle_pinch`es instead of `level_pinch`es. `approach=False` leaves the pre-grasp and above-grasp postures
     out (two of a plan's three posture solves; `with_approach` adds them): a candidate is then
     taken without knowing whether its approach converges. `seeds`: each ℓ position's posture solve
     starts from the nearest converged posture kept there (`PostureSeeds`) and leaves its own,
@@ -268,11 +269,10 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
         if align_line:
             palm_rot, _ = palm_rotation_for(knife_rot, line_in_palm, point_in_palm, pinch.p2 - pinch.p1)
         where = f"ℓ {1000 * behind:.0f} mm behind the heel"
-        min_board = MIN_BOARD_CLEARANCE if cradle is None else CRADLE_BOARD_CLEARANCE
         tips = fingertip_clearance(pinch, knife_rot, height)
-        if tips + POSITION_TOLERANCE < min_board:  # no posture can pass the board check: none solved
+        if tips + POSITION_TOLERANCE < MIN_BOARD_CLEARANCE:  # no posture can pass the board check: none solved
             failures.append(f"{where}: the fingertips on the contacts come within {1000 * tips:.2f} mm of the board "
-                            f"({1000 * min_board:g} mm needed)")
+                            f"({1000 * MIN_BOARD_CLEARANCE:g} mm needed)")
             continue
         targets = world_targets(pinch, knife_pos, knife_rot)
         start = arm_start
@@ -289,7 +289,7 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
             continue
         qpos = placement_qpos(scene, home_qpos, grasp)
         geometry = checker.check(qpos, knife_pos, knife_rot, targets[0][0], targets[1][0], handle_end(spec))
-        problem = _problem(geometry, max_palm_gap, min_board)
+        problem = _problem(geometry, max_palm_gap)
         if problem:
             failures.append(f"{where}: {problem}")
             continue
@@ -417,13 +417,13 @@ def _solve_offset(solver: PlacementSolver, targets, moved, palm_rot: np.ndarray,
     return x
 
 
-def _problem(g: PivotGeometry, max_palm_gap: float | None = None, min_board: float = MIN_BOARD_CLEARANCE) -> str:
+def _problem(g: PivotGeometry, max_palm_gap: float | None = None) -> str:
     if g.start_clearance["hand-knife"] < MIN_KNIFE_CLEARANCE:
         return (f"a hand link comes within {1000 * g.start_clearance['hand-knife']:.2f} mm of the knife "
                 f"({1000 * MIN_KNIFE_CLEARANCE:g} mm needed)")
-    if g.start_clearance["hand-board"] < min_board:
+    if g.start_clearance["hand-board"] < MIN_BOARD_CLEARANCE:
         return (f"the hand comes within {1000 * g.start_clearance['hand-board']:.2f} mm of the board "
-                f"({1000 * min_board:g} mm needed)")
+                f"({1000 * MIN_BOARD_CLEARANCE:g} mm needed)")
     if not np.isfinite(g.psi):
         return "the handle never meets the hand while pivoting"
     if not PSI_RANGE[0] <= g.psi <= PSI_RANGE[1]:

@@ -9,8 +9,8 @@ stands for, so that margins of different things compare:
   solve's hard bounds (`placement.JOINT_MARGIN` inside each range): a pinch they do not allow
   shows here.
 * ``board``, ``knife``: the hand's clearance from the board and the non-pinching links' from the
-  knife at the pinch, over their requirements (`grasp_plan.MIN_BOARD_CLEARANCE`, 2 mm: the
-  arm's tracking error in the close; `MIN_KNIFE_CLEARANCE`, 5 mm), which are their scales.
+  knife at the pinch, over their requirements (`grasp_plan.MIN_BOARD_CLEARANCE`, 0.5 mm: above
+  the arm's tracking error at the pinch; `MIN_KNIFE_CLEARANCE`, 5 mm), which are their scales.
 * ``psi``: ψ inside `grasp_plan.PSI_RANGE`, over `PSI_SCALE` (the judge's tolerance on where the
   pivot stops); ``psi_spread``: how sharply the handle meets the hand, (`MAX_PSI_SPREAD` − spread)
   over `MAX_PSI_SPREAD`.
@@ -48,6 +48,8 @@ PALM_SEAT_TRAVEL = 0.003
 """Largest handle-palm gap at ψ the search accepts for a power grasp [m], and its scale: the
 pivot ends that close to the palm, and phase 2's palm seat (`GraspSettings.seat_travel`) moves
 the palm on until it touches, 0.5-4.4 mm on the built-ins and taller random handles."""
+BOARD_SCALE = 0.002
+"""Scale of the hand's board clearance [m]: a margin of 1 is 2 mm above `MIN_BOARD_CLEARANCE`."""
 FLOOR = -10.0
 """Lowest margin reported: an empty window or a pivot that never meets the hand is this far out
 (keeps the search's objective finite)."""
@@ -84,7 +86,7 @@ class PinchMargins:
             need = MIN_BOARD_CLEARANCE if name == "board" else MIN_KNIFE_CLEARANCE
             what = "the hand comes within" if name == "board" else "a non-pinching hand link comes within"
             value = r[name]
-            return (f"{what} {1000 * value:.1f} mm of the {name}, {_by(need - value)} the {1000 * need:.0f} mm it needs")
+            return (f"{what} {1000 * value:.1f} mm of the {name}, {_by(need - value)} the {1000 * need:g} mm it needs")
         if name == "psi":
             if not np.isfinite(r["psi"]):
                 return "the handle never meets the hand while pivoting"
@@ -137,7 +139,7 @@ def pinch_margins(grasp: Placement, geometry: PivotGeometry | None, window: Sque
     raw: dict = {"position_error": pos, "normal_error": nrm}
     if geometry is not None:
         board, knife = geometry.start_clearance["hand-board"], geometry.start_clearance["hand-knife"]
-        values["board"] = (board - MIN_BOARD_CLEARANCE) / MIN_BOARD_CLEARANCE
+        values["board"] = (board - MIN_BOARD_CLEARANCE) / BOARD_SCALE
         values["knife"] = (knife - MIN_KNIFE_CLEARANCE) / MIN_KNIFE_CLEARANCE
         psi, spread = geometry.psi, geometry.psi - geometry.psi_near
         raw |= {"board": board, "knife": knife, "psi": psi, "psi_spread": spread}
