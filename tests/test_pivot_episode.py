@@ -253,3 +253,18 @@ def test_every_passing_case_passes_from_perturbed_starts(case, start):
     run = run_pivot(_sweep_scene(knife, mu, mu_board, eta, yaw, offset), settings)
     ok, reason = judge(run, pivot_metrics(run), limits)
     assert ok, reason
+
+
+def test_a_long_slim_blade_keeps_its_point_still_as_the_pivot_takes_over_the_pinch():
+    # A slicing knife (250 x 30 x 2 mm blade): at the pivot's start the path is re-planned about
+    # the contacts the pads sense, which sit up to a millimetre from where the fingertips were
+    # aimed. The fingertips keep their aim (carried with the knife): stepping it onto the sensed
+    # contacts shoved the knife and swept its point 10.7 mm across the board (limit 5 mm).
+    from knifegrip.geometry import BladeSpec, HandleSpec, KnifeSpec
+
+    slicing = KnifeSpec(name="slicing", blade=BladeSpec(length=0.25, height=0.03, thickness=0.002, tip="pointed"),
+                        handle=HandleSpec(length=0.12, height=0.022, thickness=0.018, shape="oval"))
+    run = run_pivot(compile_scene(SceneConfig(knife=slicing)), PivotSettings())
+    m = pivot_metrics(run)
+    assert run.success, run.reason
+    assert m["tip_slip_max_m"] < PivotLimits().tip_slip_m

@@ -58,6 +58,15 @@ class PivotTurn:
         self.held_k = np.zeros((2, 3))
         """The knife's material points under thumb and index (knife frame) [m]."""
         self.held_k[:] = (c1, c2)
+        # The fingertips aim where the preload left them, carried with the knife along the path:
+        # the sensed contacts sit up to a millimetre from the points the fingertips were aimed
+        # at, and stepping the aim onto them shoves the knife (slicing knife, 250 mm blade: a
+        # 1 mm step of the thumb along the handle slid the point 10.7 mm across the board).
+        s0 = ep.path.sample(0.0)
+        self.aim_k = np.zeros((2, 3))
+        """The fingertips' aim relative to the held points, knife frame [m]: constant."""
+        if ep.cmd is not None:
+            self.aim_k[:] = (np.array([ep.cmd.thumb_point, ep.cmd.index_point]) - np.array([s0.p1, s0.p2])) @ s0.R
         self.err_sum = np.zeros((2, 3))
         settings = ep.settings
         self.steer_ki = max(settings.steer_ki_min, settings.steer_ki_per_newton * ep.squeeze)
@@ -133,7 +142,7 @@ class PivotTurn:
         err = held - desired
         err -= (err @ n1)[:, None] * n1  # np.outer(err @ n1, n1), without its Python layer
         self.err_sum += err * ep.dt
-        aim1, aim2 = desired - self.steer_kp * err - self.steer_ki * self.err_sum
+        aim1, aim2 = desired + self.aim_k @ sample.R.T - self.steer_kp * err - self.steer_ki * self.err_sum
         ep.cmd = FingerCommand(aim1, aim2, n1, ep.squeeze, f1_d, f2_d, v1, v2)
         ep.hand_tau = ep.pinch.joint_torques(reading, ep.cmd, robot_updated=True)
         self.frozen, self.tau_path, self.sample, self.target = frozen, tau_path, sample, target
