@@ -63,7 +63,7 @@ def one(seed: int) -> str:
     lo, hi = m["squeeze_window_N"]
     slip = m.get("tip_slip_max_m")
     verdict = "pass" if ok else ("refused" if reason.startswith("refused before lifting") else "**fails**")
-    return (f"| {seed} | {b.tip} | {h.shape} | {1000 * b.length:.0f} × {1000 * b.height:.0f} | "
+    return (f"| {label} | {b.tip} | {h.shape} | {1000 * b.length:.0f} × {1000 * b.height:.0f} | "
             f"{1000 * h.length:.0f} × {1000 * h.height:.0f} × {1000 * h.thickness:.0f} | {mass_properties(spec).mass:.3f} | "
             f"{lo:.2f}–{hi:.2f} | {run.squeeze:.2f} | {'–' if slip is None else f'{1000 * slip:.1f}'} | "
             f"{m['torque_saturation_fraction']:.3f} | {verdict} | {'' if ok else reason[:110]} |")
@@ -92,6 +92,19 @@ def timed_planning() -> list[float]:
 
 
 def one_episode(seed: int, disturbance: bool, pinch_family: str = "auto") -> str:
+    """The table row of random knife `seed`'s whole episode (`knife_row`)."""
+    return knife_row(random_knife(seed), str(seed), disturbance, pinch_family)
+
+
+EPISODE_HEADER = ("| {first} | tip | handle | blade [mm] | handle [mm] | pinch | verdict | grasp | phase-2 motion mm / ° "
+                  "| lift mm | hold drift mm / ° | least limit / target (force / torque) | planning s | reason |\n"
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+"""The header of `knife_row`'s table, its first column named `first`."""
+
+
+def knife_row(spec: KnifeSpec, label: str, disturbance: bool, pinch_family: str = "auto") -> str:
+    """One markdown row: `spec`'s whole default episode (its knife written to a knife file),
+    issue 4's metrics and the planner's wall time; `label` is the row's first cell."""
     import tempfile  # noqa: PLC0415 (in the worker)
     from pathlib import Path  # noqa: PLC0415
 
@@ -101,7 +114,6 @@ def one_episode(seed: int, disturbance: bool, pinch_family: str = "auto") -> str
     from knifegrip.report.grasp_report import GraspLimits, disturbance_minima, knife_weight  # noqa: PLC0415
     from knifegrip.scenario import Scenario  # noqa: PLC0415
 
-    spec = random_knife(seed)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"{spec.name}.toml"
         path.write_text(tomli_w.dumps(spec.model_dump(mode="json")))
@@ -124,7 +136,7 @@ def one_episode(seed: int, disturbance: bool, pinch_family: str = "auto") -> str
     else:
         ratios = "–"
     lift = "–" if m.get("lift_height_m") is None else f"{1000 * m['lift_height_m']:.0f}"
-    return (f"| {seed} | {b.tip} | {h.shape} | {1000 * b.length:.0f} × {1000 * b.height:.0f} | "
+    return (f"| {label} | {b.tip} | {h.shape} | {1000 * b.length:.0f} × {1000 * b.height:.0f} | "
             f"{1000 * h.length:.0f} × {1000 * h.height:.0f} × {1000 * h.thickness:.0f} | {r['pinch'].get('family', '–') if r.get('pinch') else '–'} | "
             f"{verdict} | {m.get('grasp_type') or '–'} | {mm_deg('phase2_knife_motion_m', 'phase2_knife_motion_deg')} | "
             f"{lift} | {mm_deg('hold_drift_m', 'hold_drift_deg')} | {ratios} | {sum(planning):.1f} | "
@@ -144,9 +156,7 @@ def main() -> None:
     args = parser.parse_args()
     seeds = range(args.seed, args.seed + args.knives)
     if args.phases == "all":
-        print("| seed | tip | handle | blade [mm] | handle [mm] | pinch | verdict | grasp | phase-2 motion mm / ° "
-              "| lift mm | hold drift mm / ° | least limit / target (force / torque) | planning s | reason |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        print(EPISODE_HEADER.format(first="seed"))
         jobs, extra = one_episode, [[args.disturbance] * args.knives, [args.pinch_family] * args.knives]
     else:
         print("| seed | tip | handle | blade [mm] | handle [mm] | mass [kg] | window [N] | squeeze [N] | slip [mm] "
