@@ -3,6 +3,8 @@ palm with the ring and little fingers off it; seated and rewrapped, the palm and
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
 from knifegrip.phases.grasp_run import run_power_grasp
@@ -67,3 +69,24 @@ def test_without_the_seat_the_paring_grasp_has_no_palm():
     assert grasp.success and grasp.grasp_type == "fallback pinch-wrap"
     assert grasp.metrics["grasp_shape"].startswith("no palm")
     assert not {"palm_seat", "rewrap"} & {p.name for p in grasp.phases}
+
+
+def test_a_tall_box_handle_is_seated_on_the_palm_past_the_few_millimetres_a_fixed_travel_allowed():
+    # A 29 mm high box handle: the tightened grasp ends with the palm off it, and the handle gives
+    # a little with the palm before it touches. The seat moves on until the touch (no fixed cap)
+    # and the grasp is a power grasp; stopped after 3 mm it stays a pinch-wrap.
+    from knifegrip.geometry import BladeSpec, HandleSpec, KnifeSpec
+    from knifegrip.world.scene import SceneConfig
+
+    knife = KnifeSpec(name="tall-box", blade=BladeSpec(length=0.125, height=0.0547, thickness=0.0033, tip="square"),
+                      handle=HandleSpec(length=0.126, height=0.0289, thickness=0.0175, shape="box", density=1330.0))
+    scenario = Scenario(knife="chef")
+    scene = compile_scene(SceneConfig(knife=knife))
+    pivot = run_pivot(scene, scenario.pivot_settings())
+    assert pivot.success, pivot.reason
+    grasp = run_power_grasp(scene, pivot, scenario.grasp.to_settings(), stop_after="grasp")
+    seat = grasp.metrics["seat"]
+    assert grasp.grasp_type == "power" and seat["travel_m"] > 0.003
+    capped = run_power_grasp(scene, run_pivot(scene, scenario.pivot_settings()),
+                             replace(scenario.grasp.to_settings(), seat_travel=0.003), stop_after="grasp")
+    assert capped.grasp_type != "power"

@@ -301,6 +301,10 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
         if postures is None:
             failures.append(f"{where}: the approach postures do not converge")
             continue
+        problem = _path_problem(scene, checker, home_qpos, grasp, *postures, knife_pos, knife_rot)
+        if problem:
+            failures.append(f"{where}: {problem}")
+            continue
         return replace(plan, pregrasp=postures[0], above=postures[1])
     raise GraspPlanError("no pinch passes the kinematic checks: " + "; ".join(failures) + ".")
 
@@ -341,9 +345,29 @@ def with_approach(scene: Scene, plan: GraspPlan, knife_pos: np.ndarray, knife_ro
     """
     targets = world_targets(plan.pinch, knife_pos, knife_rot)
     postures = _approach(PlacementSolver(scene.model, home_qpos), targets, plan.palm_rotation, plan.grasp, at_palm)
+    where = f"ℓ {1000 * plan.behind_heel:.0f} mm behind the heel"
     if postures is None:
-        raise GraspPlanError(f"ℓ {1000 * plan.behind_heel:.0f} mm behind the heel: the approach postures do not converge")
+        raise GraspPlanError(f"{where}: the approach postures do not converge")
+    problem = _path_problem(scene, PivotGeometryChecker(scene.model), home_qpos, plan.grasp, *postures, knife_pos,
+                            knife_rot)
+    if problem:
+        raise GraspPlanError(f"{where}: {problem}")
     return replace(plan, pregrasp=postures[0], above=postures[1])
+
+
+def _path_problem(scene: Scene, checker: PivotGeometryChecker, home_qpos: np.ndarray, grasp: Placement,
+                  pregrasp: Placement, above: Placement, knife_pos: np.ndarray, knife_rot: np.ndarray) -> str:
+    """Why the joint moves to the pinch would touch the knife before the fingertips close on it
+    (the approach from `home_qpos` to above the knife, the descent to the pre-grasp, the close with
+    the fingertips left out), or ""."""
+    q_above, q_pre, q_grasp = (placement_qpos(scene, home_qpos, p) for p in (above, pregrasp, grasp))
+    for what, start, end, pinching in (("approach", home_qpos, q_above, True), ("descent", q_above, q_pre, True),
+                                       ("close", q_pre, q_grasp, False)):
+        gap, geom = checker.path_clearance(start, end, knife_pos, knife_rot, pinching=pinching)
+        if gap < MIN_KNIFE_CLEARANCE:
+            return (f"on the {what} to the pinch the hand comes within {1000 * gap:.1f} mm of the knife ({geom}; "
+                    f"{1000 * MIN_KNIFE_CLEARANCE:g} mm needed)")
+    return ""
 
 
 def world_targets(pinch: Pinch, knife_pos: np.ndarray, knife_rot: np.ndarray) -> tuple:

@@ -33,6 +33,8 @@ PSI_RESOLUTION = np.radians(0.005)
 PSI_MAX = np.radians(80.0)
 """Largest pivot angle searched [rad]."""
 _DISTANCE_CUTOFF = 0.2  # [m]; larger distances are reported as the cutoff
+PATH_SAMPLES = 16
+"""Postures `PivotGeometryChecker.path_clearance` checks along a joint move."""
 
 PINCHING_GEOMS = ("rh_C_thdistal", "rh_C_ffdistal")
 """The fingertips that hold the handle; their contact is the pinch, not an obstruction."""
@@ -125,6 +127,22 @@ class PivotGeometryChecker:
             self._quat = Rotation.from_matrix(knife_rot).as_quat(scalar_first=True)
         self.data.qpos[self._knife_qadr + 3 : self._knife_qadr + 7] = self._quat
         mujoco.mj_kinematics(self.model, self.data)
+
+    def path_clearance(self, start: np.ndarray, end: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray, *,
+                       pinching: bool = True, samples: int = PATH_SAMPLES) -> tuple[float, str]:
+        """The least distance [m] between the hand and the knife (at its pose) along the straight
+        joint-space path from qpos `start` to `end` (the path of a joint move,
+        `control.joint_move.JointMove`), at `samples` evenly spaced postures after `start`, and
+        the name of the hand geom that comes nearest. `pinching=False` leaves the thumb's and the
+        index's fingertips out: the close ends with them on the knife."""
+        geoms = self._hand if pinching else self._obstacles
+        best, nearest = np.inf, -1
+        for s in np.linspace(0.0, 1.0, samples + 1)[1:]:
+            self._set(start + s * (end - start), knife_pos, knife_rot)
+            gap, geom = min((self._distance(g, k), g) for g in geoms for k in self._knife_geoms)
+            if gap < best:
+                best, nearest = gap, geom
+        return best, self.model.geom(nearest).name
 
     def check(
         self,
@@ -286,6 +304,6 @@ def _turned(pos: np.ndarray, rot: np.ndarray, point: np.ndarray, axis: np.ndarra
     return point + turn @ (pos - point), turn @ rot
 
 
-__all__ = ["PivotGeometry", "PivotGeometryChecker", "PINCHING_GEOMS", "PALM_GEOMS", "POWER_PALM_GEOMS", "REACH_GRID",
+__all__ = ["PATH_SAMPLES", "PivotGeometry", "PivotGeometryChecker", "PINCHING_GEOMS", "PALM_GEOMS", "POWER_PALM_GEOMS", "REACH_GRID",
            "SEARCH_REACH_GRID", "PIVOT_STEP", "PSI_MAX", "PSI_RESOLUTION",
            "PSI_TOLERANCE"]
