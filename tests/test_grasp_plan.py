@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from knifegrip.geometry import BUILTIN_KNIVES, choose_pinch_pair, pinch_at, resolve_knife
-from knifegrip.planning.grasp_plan import MIN_BOARD_CLEARANCE, MIN_KNIFE_CLEARANCE, MIN_REACH, plan_grasp
+from knifegrip.planning.grasp_plan import (MIN_BOARD_CLEARANCE, MIN_KNIFE_CLEARANCE, MIN_REACH, GraspPlanError,
+                                         plan_grasp)
 from knifegrip.planning.placement import NORMAL_TOLERANCE, POSITION_TOLERANCE
 from knifegrip.world.scene import SceneConfig, compile_scene
 
@@ -164,3 +165,16 @@ def test_no_posture_holding_a_pinch_keeps_the_hand_further_from_the_board_than_i
     geometry = PivotGeometryChecker(scene.model).check(placement_qpos(scene, data.qpos.copy(), grasp), k_pos, k_rot,
                                                        targets[0][0], targets[1][0], handle_end(spec))
     assert geometry.start_clearance["hand-board"] <= bound + POSITION_TOLERANCE
+
+
+def test_a_pinch_whose_descent_would_touch_the_knife_is_not_taken():
+    # The utility yawed 10°: with ℓ 20 % of the handle behind the heel the thumb's tip would pass
+    # through the handle's edge on the way down to the pre-grasp; the planner takes the next one.
+    spec = resolve_knife("utility")
+    scene = compile_scene(SceneConfig(knife=spec, knife_yaw_deg=10.0, knife_offset_m=(0.0015, -0.0068)))
+    data = scene.make_data()
+    args = (scene, data.xpos[scene.knife_body_id].copy(), data.xmat[scene.knife_body_id].reshape(3, 3).copy(),
+            data.qpos.copy(), np.array(scene.config.arm_home))
+    with pytest.raises(GraspPlanError, match=r"on the descent to the pinch the hand comes within -\d+\.\d mm of the knife"):
+        plan_grasp(*args, candidates=(0.20,))
+    assert plan_grasp(*args).behind_heel != pytest.approx(0.20 * spec.handle.length)

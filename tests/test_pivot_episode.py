@@ -269,16 +269,3 @@ def test_a_long_slim_blade_keeps_its_point_still_as_the_pivot_takes_over_the_pin
     assert run.success, run.reason
     assert m["tip_slip_max_m"] < PivotLimits().tip_slip_m
 
-
-def test_the_hand_reaches_the_pinch_without_touching_the_knife_on_the_way():
-    # The utility knife yawed 10°: the first candidate pinch's descent sweeps the thumb's tip 1.9 mm
-    # past the handle (in the planner's model; with the hand's tracking lag, into it: it shoved the
-    # knife 28 mm and the pinch never closed). The planner checks the joint moves to the pinch for
-    # the knife clearance the pinch itself keeps and takes a pinch whose way there is clear.
-    from knifegrip.scenario import Scenario
-
-    scenario = Scenario(knife="utility", mu=1.114, mu_board=0.055, eta=0.00624, knife_yaw_deg=10.14,
-                        knife_offset_m=(0.0015, -0.0068), phases="pivot")
-    run = run_pivot(compile_scene(scenario.scene_config()), scenario.pivot_settings())
-    assert run.success, run.reason
-    assert pivot_metrics(run)["knife_motion_before_pivot_m"] <= PivotLimits().knife_motion_before_pivot_m

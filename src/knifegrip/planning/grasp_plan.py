@@ -64,6 +64,13 @@ MIN_BOARD_CLEARANCE = 0.0005
 unphysical, only a touch the close could turn into a push. A cradle pinch passed both phases at
 0.64 mm (chef, μ = 0.5), and 2 mm refused slim handles (15-16 mm thick, 22 mm for box ones)
 whose fingertips clear the board by 0.5-2 mm (docs/decisions.md)."""
+PATH_CLEARANCE = 0.0
+"""Least gap [m] between the hand and the knife along the joint moves to the pre-grasp, in the
+planner's model (`_path_problem`): a move that touches it there would shove the knife. No margin
+is added: a utility descent the model passed 2.2 mm from the handle still touched it (the hand
+followed its joint move to about 0.5 mm at the fingertips, so the cause is not the tracking and
+the model's gap is no bound with a known error), while 5 mm, the pinch's own knife clearance,
+rejected descents that ran clean (2.7-3.9 mm, random knives) and lost three whole episodes."""
 MAX_PSI_SPREAD = np.radians(4.5)
 """Largest pivot angle over which the handle may close the last PSI_TOLERANCE (2 mm) before its
 first touch, i.e. the approach must close at least 0.44 mm per degree: with the knife's pose
@@ -301,7 +308,7 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
         if postures is None:
             failures.append(f"{where}: the approach postures do not converge")
             continue
-        problem = _path_problem(scene, checker, home_qpos, grasp, *postures, knife_pos, knife_rot)
+        problem = _path_problem(scene, checker, home_qpos, *postures, knife_pos, knife_rot)
         if problem:
             failures.append(f"{where}: {problem}")
             continue
@@ -348,25 +355,24 @@ def with_approach(scene: Scene, plan: GraspPlan, knife_pos: np.ndarray, knife_ro
     where = f"ℓ {1000 * plan.behind_heel:.0f} mm behind the heel"
     if postures is None:
         raise GraspPlanError(f"{where}: the approach postures do not converge")
-    problem = _path_problem(scene, PivotGeometryChecker(scene.model), home_qpos, plan.grasp, *postures, knife_pos,
-                            knife_rot)
+    problem = _path_problem(scene, PivotGeometryChecker(scene.model), home_qpos, *postures, knife_pos, knife_rot)
     if problem:
         raise GraspPlanError(f"{where}: {problem}")
     return replace(plan, pregrasp=postures[0], above=postures[1])
 
 
-def _path_problem(scene: Scene, checker: PivotGeometryChecker, home_qpos: np.ndarray, grasp: Placement,
-                  pregrasp: Placement, above: Placement, knife_pos: np.ndarray, knife_rot: np.ndarray) -> str:
-    """Why the joint moves to the pinch would touch the knife before the fingertips close on it
-    (the approach from `home_qpos` to above the knife, the descent to the pre-grasp, the close with
-    the fingertips left out), or ""."""
-    q_above, q_pre, q_grasp = (placement_qpos(scene, home_qpos, p) for p in (above, pregrasp, grasp))
-    for what, start, end, pinching in (("approach", home_qpos, q_above, True), ("descent", q_above, q_pre, True),
-                                       ("close", q_pre, q_grasp, False)):
-        gap, geom = checker.path_clearance(start, end, knife_pos, knife_rot, pinching=pinching)
-        if gap < MIN_KNIFE_CLEARANCE:
+def _path_problem(scene: Scene, checker: PivotGeometryChecker, home_qpos: np.ndarray, pregrasp: Placement,
+                  above: Placement, knife_pos: np.ndarray, knife_rot: np.ndarray) -> str:
+    """Why the joint moves to the pre-grasp would touch the knife (the approach from `home_qpos`
+    to above the knife, the descent to the pre-grasp), or "". The close is not checked here: its
+    fingertips move along the contact normals under task-space control, not along a joint move,
+    and the pinch posture it ends in keeps `MIN_KNIFE_CLEARANCE` (`_problem`)."""
+    q_above, q_pre = (placement_qpos(scene, home_qpos, p) for p in (above, pregrasp))
+    for what, start, end in (("approach", home_qpos, q_above), ("descent", q_above, q_pre)):
+        gap, geom = checker.path_clearance(start, end, knife_pos, knife_rot)
+        if gap < PATH_CLEARANCE:
             return (f"on the {what} to the pinch the hand comes within {1000 * gap:.1f} mm of the knife ({geom}; "
-                    f"{1000 * MIN_KNIFE_CLEARANCE:g} mm needed)")
+                    f"{1000 * PATH_CLEARANCE:g} mm needed)")
     return ""
 
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from scipy.optimize import minimize_scalar
 from scipy.spatial.transform import Rotation
 
 from knifegrip import jit
@@ -34,7 +35,10 @@ PSI_MAX = np.radians(80.0)
 """Largest pivot angle searched [rad]."""
 _DISTANCE_CUTOFF = 0.2  # [m]; larger distances are reported as the cutoff
 PATH_SAMPLES = 16
-"""Postures `PivotGeometryChecker.path_clearance` checks along a joint move."""
+"""Postures `PivotGeometryChecker.path_clearance` samples along a joint move before it refines the
+nearest one."""
+PATH_TOLERANCE = 1e-3
+"""How finely `path_clearance` locates the least gap along a move (a fraction of the move)."""
 
 PINCHING_GEOMS = ("rh_C_thdistal", "rh_C_ffdistal")
 """The fingertips that hold the handle; their contact is the pinch, not an obstruction."""
@@ -129,20 +133,25 @@ class PivotGeometryChecker:
         mujoco.mj_kinematics(self.model, self.data)
 
     def path_clearance(self, start: np.ndarray, end: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray, *,
-                       pinching: bool = True, samples: int = PATH_SAMPLES) -> tuple[float, str]:
+                       samples: int = PATH_SAMPLES) -> tuple[float, str]:
         """The least distance [m] between the hand and the knife (at its pose) along the straight
         joint-space path from qpos `start` to `end` (the path of a joint move,
-        `control.joint_move.JointMove`), at `samples` evenly spaced postures after `start`, and
-        the name of the hand geom that comes nearest. `pinching=False` leaves the thumb's and the
-        index's fingertips out: the close ends with them on the knife."""
-        geoms = self._hand if pinching else self._obstacles
-        best, nearest = np.inf, -1
-        for s in np.linspace(0.0, 1.0, samples + 1)[1:]:
+        `control.joint_move.JointMove`), sampled at `samples` evenly spaced postures after `start`, and
+        the name of the hand geom that comes nearest; the least sampled gap is refined between its
+        neighbouring samples (a bounded scalar minimisation)."""
+        def nearest(s: float) -> tuple[float, int]:
             self._set(start + s * (end - start), knife_pos, knife_rot)
-            gap, geom = min((self._distance(g, k), g) for g in geoms for k in self._knife_geoms)
-            if gap < best:
-                best, nearest = gap, geom
-        return best, self.model.geom(nearest).name
+            return min((self._distance(g, k), g) for g in self._hand for k in self._knife_geoms)
+
+        grid = np.linspace(0.0, 1.0, samples + 1)
+        gaps = [nearest(s) for s in grid[1:]]
+        i = int(np.argmin([gap for gap, _ in gaps]))
+        # between the samples the gap can dip lower: its minimum near the nearest sample
+        lo, hi = grid[i], grid[min(i + 2, samples)]
+        found = minimize_scalar(lambda s: nearest(s)[0], bounds=(lo, hi), method="bounded",
+                                options={"xatol": PATH_TOLERANCE})
+        best = min(gaps[i], nearest(float(found.x)))
+        return best[0], self.model.geom(best[1]).name
 
     def check(
         self,
