@@ -67,10 +67,10 @@ whose fingertips clear the board by 0.5-2 mm (docs/decisions.md)."""
 PATH_CLEARANCE = 0.0
 """Least gap [m] between the hand and the knife along the joint moves to the pre-grasp, in the
 planner's model (`_path_problem`): a move that touches it there would shove the knife. No margin
-is added: a utility descent the model passed 2.2 mm from the handle still touched it (the hand
-followed its joint move to about 0.5 mm at the fingertips, so the cause is not the tracking and
-the model's gap is no bound with a known error), while 5 mm, the pinch's own knife clearance,
-rejected descents that ran clean (2.7-3.9 mm, random knives) and lost three whole episodes."""
+is added, because none is known to be right: a utility descent the model passed 2.2 mm from the
+handle still touched it (the cause is not found; the hand followed its joint move to about
+0.5 mm at the fingertips), while 5 mm, the pinch's own knife clearance, rejected descents that
+ran clean (2.7-3.9 mm, random knives) and lost three whole episodes."""
 MAX_PSI_SPREAD = np.radians(4.5)
 """Largest pivot angle over which the handle may close the last PSI_TOLERANCE (2 mm) before its
 first touch, i.e. the approach must close at least 0.44 mm per degree: with the knife's pose
