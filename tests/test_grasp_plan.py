@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from knifegrip.geometry import BUILTIN_KNIVES, choose_pinch_pair, pinch_at, resolve_knife
-from knifegrip.planning.grasp_plan import (MIN_BOARD_CLEARANCE, MIN_KNIFE_CLEARANCE, MIN_REACH, GraspPlanError,
+from knifegrip.planning.grasp_plan import (MIN_BOARD_CLEARANCE, MIN_KNIFE_CLEARANCE, MIN_REACH, placement_qpos,
                                          plan_grasp)
+from knifegrip.planning.pivot_geometry import PINCHING_GEOMS, PivotGeometryChecker
 from knifegrip.planning.placement import NORMAL_TOLERANCE, POSITION_TOLERANCE
 from knifegrip.world.scene import SceneConfig, compile_scene
 
@@ -167,14 +168,17 @@ def test_no_posture_holding_a_pinch_keeps_the_hand_further_from_the_board_than_i
     assert geometry.start_clearance["hand-board"] <= bound + POSITION_TOLERANCE
 
 
-def test_a_pinch_whose_descent_would_touch_the_knife_is_not_taken():
-    # The utility yawed 10°: with ℓ 20 % of the handle behind the heel the thumb's tip would pass
-    # through the handle's edge on the way down to the pre-grasp; the planner takes the next one.
-    spec = resolve_knife("utility")
-    scene = compile_scene(SceneConfig(knife=spec, knife_yaw_deg=10.0, knife_offset_m=(0.0015, -0.0068)))
+def test_a_joint_move_through_the_knife_has_a_negative_clearance_and_names_the_link():
+    # The chef's plan: its approach clears the knife; the close continued as far again in joint
+    # space drives the fingertips about a centimetre through the handle.
+    scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
     data = scene.make_data()
-    args = (scene, data.xpos[scene.knife_body_id].copy(), data.xmat[scene.knife_body_id].reshape(3, 3).copy(),
-            data.qpos.copy(), np.array(scene.config.arm_home))
-    with pytest.raises(GraspPlanError, match=r"on the descent to the pinch the hand comes within -\d+\.\d mm of the knife"):
-        plan_grasp(*args, candidates=(0.20,))
-    assert plan_grasp(*args).behind_heel != pytest.approx(0.20 * spec.handle.length)
+    pos, rot = data.xpos[scene.knife_body_id].copy(), data.xmat[scene.knife_body_id].reshape(3, 3).copy()
+    home = data.qpos.copy()
+    plan = plan_grasp(scene, pos, rot, home, np.array(scene.config.arm_home))
+    checker = PivotGeometryChecker(scene.model)
+    q_above, q_pre, q_grasp = (placement_qpos(scene, home, p) for p in (plan.above, plan.pregrasp, plan.grasp))
+    assert checker.path_clearance(home, q_above, pos, rot)[0] > MIN_KNIFE_CLEARANCE
+    assert checker.path_clearance(q_above, q_pre, pos, rot)[0] > 0.0
+    gap, link = checker.path_clearance(q_pre, q_grasp + (q_grasp - q_pre), pos, rot)
+    assert gap < -0.005 and link in PINCHING_GEOMS
