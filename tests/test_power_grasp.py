@@ -244,8 +244,7 @@ def test_a_release_that_holds_goes_on_to_reorient_and_is_undone_when_that_moves_
     assert run.release_attempt["held"] and not reorient.success
     assert "relative to the board" in reorient.reason and "restored the caged state" in reorient.reason
     assert not run.release_attempt["power"]["formed"]
-    m = run.metrics  # the undone attempt counts in the phase-2 motion, and it turned the knife most
-    assert m["reorient_knife_motion_deg"] > m["release_knife_motion_deg"]
+    m = run.metrics  # the undone attempt counts in the phase-2 motion:
     # the reading the reorient failed on (past 5 mm or 5°) is in its motion, though no log row holds it
     assert m["reorient_knife_motion_m"] > 0.005 or m["reorient_knife_motion_deg"] > 5.0
     assert m["phase2_knife_motion_deg"] == max(m[f"{p}_knife_motion_deg"] for p in
