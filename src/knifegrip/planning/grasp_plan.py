@@ -343,19 +343,22 @@ class PostureSeeds:
 
 
 def with_approach(scene: Scene, plan: GraspPlan, knife_pos: np.ndarray, knife_rot: np.ndarray,
-                  home_qpos: np.ndarray, *, at_palm: bool = False) -> GraspPlan:
+                  home_qpos: np.ndarray, *, at_palm: bool = False,
+                  checker: PivotGeometryChecker | None = None) -> GraspPlan:
     """`plan` (from `plan_grasp(approach=False)` for the knife at (knife_pos, knife_rot)) with its
-    pre-grasp and above-grasp postures, the ones `plan_grasp` would have solved.
+    pre-grasp and above-grasp postures, the ones `plan_grasp` would have solved. `checker`: the
+    caller's `PivotGeometryChecker` of `scene`, if it has one (else one is built).
 
     Raises:
-        GraspPlanError: they do not converge.
+        GraspPlanError: they do not converge, or the moves to them would touch the knife.
     """
     targets = world_targets(plan.pinch, knife_pos, knife_rot)
     postures = _approach(PlacementSolver(scene.model, home_qpos), targets, plan.palm_rotation, plan.grasp, at_palm)
     where = f"ℓ {1000 * plan.behind_heel:.0f} mm behind the heel"
     if postures is None:
         raise GraspPlanError(f"{where}: the approach postures do not converge")
-    problem = _path_problem(scene, PivotGeometryChecker(scene.model), home_qpos, *postures, knife_pos, knife_rot)
+    checker = checker if checker is not None else PivotGeometryChecker(scene.model)
+    problem = _path_problem(scene, checker, home_qpos, *postures, knife_pos, knife_rot)
     if problem:
         raise GraspPlanError(f"{where}: {problem}")
     return replace(plan, pregrasp=postures[0], above=postures[1])

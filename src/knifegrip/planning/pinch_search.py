@@ -211,7 +211,8 @@ class PinchSearch:
                              pregrasp=None, above=None, geometry=full.geometry, palm_rotation=full.palm_rotation,
                              family=SEARCH, design=full.design.summary(), margins=dict(full.margins.values))
             try:
-                plan = with_approach(self.scene, plan, self.k_pos, self.k_rot, self.home_qpos, at_palm=True)
+                plan = with_approach(self.scene, plan, self.k_pos, self.k_rot, self.home_qpos, at_palm=True,
+                                     checker=self.checker)
             except GraspPlanError:
                 continue
             return plan, full.pivot, full
