@@ -206,13 +206,18 @@ def cradle_fallback(scene: Scene, motors: ActuatorMap, params: ContactForceParam
     spare on both sides. The pairs are planned without their approach postures; those of the best
     pair are solved last, and a pair whose approach does not converge gives way to the next best.
     Each pair's posture solves start from the nearest solved pair's postures (`PostureSeeds`), a few
-    degrees away on the handle's section or in the palm's roll."""
+    degrees away on the handle's section or in the palm's roll. A pair is not planned where the
+    window bound of its pinch at every crossing the family tries is not worth planning
+    (`bound_worth_planning`): no posture of it could leave an attemptable window."""
     if scene.config.knife.handle.shape == "box":
         return None
     found: list[PinchPlan] = []
     seeds = PostureSeeds()
+    worth = _CradleBounds(scene, params, settings, k_pos, k_rot)
     for rolled, family in _cradle_families(settings):
         for spine, edge in CRADLE_LOWERING_DEG:
+            if not worth.any_crossing(planned_crossings(rolled), (np.radians(spine), np.radians(edge))):
+                continue
             try:
                 candidate = plan_one_pinch(scene, motors, params, rolled, k_pos, k_rot, home_qpos, arm_q,
                                            cradle=(np.radians(spine), np.radians(edge)), approach=False,
@@ -229,6 +234,39 @@ def cradle_fallback(scene: Scene, motors: ActuatorMap, params: ContactForceParam
         except GraspPlanError:
             continue
     return None
+
+
+class _CradleBounds:
+    """Whether a cradle pinch's window bound is worth planning, per (crossing, lowering), each
+    bounded once: the bound does not depend on the palm's roll."""
+
+    def __init__(self, scene: Scene, params: ContactForceParams, settings: PinchPlanSettings, k_pos: np.ndarray,
+                 k_rot: np.ndarray) -> None:
+        self._args = (scene, params, settings, k_pos, k_rot)
+        self._height = float(k_pos[2] - scene.config.board.top_z)
+        self._on_spine = palm_rotation_for(k_rot)[1]
+        self._known: dict[tuple[float, float, float], bool] = {}
+
+    def any_crossing(self, fractions: tuple[float, ...], lowering: tuple[float, float]) -> bool:
+        scene, _, _, _, k_rot = self._args
+        spec = scene.config.knife
+        for fraction in fractions:
+            key = (fraction, *lowering)
+            if key not in self._known:
+                pinch = cradle_pinch(spec, k_rot, self._height, fraction * spec.handle.length, self._on_spine, lowering)
+                self._known[key] = bound_worth_planning(*self._args, pinch)
+            if self._known[key]:
+                return True
+        return False
+
+
+def bound_worth_planning(scene: Scene, params: ContactForceParams, settings: PinchPlanSettings, k_pos: np.ndarray,
+                         k_rot: np.ndarray, pinch: Pinch) -> bool:
+    """Whether `pinch`'s `window_bound` is worth planning (at `BOUND_SLACK` × `MIN_WINDOW_RATIO`),
+    its paper bound asked first: the bound contains the window of every posture that holds the pinch."""
+    wanted = BOUND_SLACK * MIN_WINDOW_RATIO
+    lo, hi = paper_bound(scene, params, settings, k_pos, k_rot, pinch)
+    return hi >= wanted * lo and _bounded(scene, params, settings, k_pos, k_rot, pinch)[0] >= wanted
 
 
 def _cradle_families(settings: PinchPlanSettings) -> list[tuple[PinchPlanSettings, str | None]]:
