@@ -295,7 +295,13 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
                             f"({1000 * grasp.position_error_m.max():.2f} mm, {np.degrees(grasp.normal_error_rad.max()):.2f}°)")
             continue
         qpos = placement_qpos(scene, home_qpos, grasp)
-        geometry = checker.check(qpos, knife_pos, knife_rot, targets[0][0], targets[1][0], handle_end(spec))
+        clearance = checker.start_clearance(qpos, knife_pos, knife_rot)
+        problem = _clearance_problem(clearance)  # most failures: the pivot is not swept for them
+        if problem:
+            failures.append(f"{where}: {problem}")
+            continue
+        geometry = checker.check(qpos, knife_pos, knife_rot, targets[0][0], targets[1][0], handle_end(spec),
+                                 clearance=clearance)
         problem = _problem(geometry, max_palm_gap)
         if problem:
             failures.append(f"{where}: {problem}")
@@ -450,13 +456,21 @@ def _solve_offset(solver: PlacementSolver, targets, moved, palm_rot: np.ndarray,
     return x
 
 
-def _problem(g: PivotGeometry, max_palm_gap: float | None = None) -> str:
-    if g.start_clearance["hand-knife"] < MIN_KNIFE_CLEARANCE:
-        return (f"a hand link comes within {1000 * g.start_clearance['hand-knife']:.2f} mm of the knife "
+def _clearance_problem(clearance: dict[str, float]) -> str:
+    """Why the pinch posture's start clearance (`PivotGeometryChecker.start_clearance`) fails, or ""."""
+    if clearance["hand-knife"] < MIN_KNIFE_CLEARANCE:
+        return (f"a hand link comes within {1000 * clearance['hand-knife']:.2f} mm of the knife "
                 f"({1000 * MIN_KNIFE_CLEARANCE:g} mm needed)")
-    if g.start_clearance["hand-board"] < MIN_BOARD_CLEARANCE:
-        return (f"the hand comes within {1000 * g.start_clearance['hand-board']:.2f} mm of the board "
+    if clearance["hand-board"] < MIN_BOARD_CLEARANCE:
+        return (f"the hand comes within {1000 * clearance['hand-board']:.2f} mm of the board "
                 f"({1000 * MIN_BOARD_CLEARANCE:g} mm needed)")
+    return ""
+
+
+def _problem(g: PivotGeometry, max_palm_gap: float | None = None) -> str:
+    problem = _clearance_problem(g.start_clearance)
+    if problem:
+        return problem
     if not np.isfinite(g.psi):
         return "the handle never meets the hand while pivoting"
     if not PSI_RANGE[0] <= g.psi <= PSI_RANGE[1]:

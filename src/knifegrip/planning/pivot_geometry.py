@@ -163,6 +163,7 @@ class PivotGeometryChecker:
         butt: np.ndarray,
         reach_grid: tuple[int, int, int] = REACH_GRID,
         advance: bool = False,
+        clearance: dict[str, float] | None = None,
     ) -> PivotGeometry:
         """Sweep the pivot from the pinch posture `qpos` (robot joints set, knife at its pose).
 
@@ -174,12 +175,11 @@ class PivotGeometryChecker:
             reach_grid: samples of the reach check (`REACH_GRID`; `SEARCH_REACH_GRID` in a search).
             advance: find ψ by conservative advancement (`_first_within`, the search) rather than
                 on the `PIVOT_STEP` grid (the fixed families; both bisect the touch).
+            clearance: `start_clearance` of the same posture and pose, if the caller has it.
         """
+        if clearance is None:
+            clearance = self.start_clearance(qpos, knife_pos, knife_rot)
         self._set(qpos, knife_pos, knife_rot)
-        clearance = {
-            "hand-knife": min(self._distance(g, k) for g in self._obstacles for k in self._knife_geoms),
-            "hand-board": min(self._distance(g, self._board) for g in self._hand),
-        }
         axis = (p2 - p1) / np.linalg.norm(p2 - p1)
         butt_w = knife_pos + knife_rot @ butt
         if np.cross(axis, butt_w - p1)[2] < 0:  # turn so that the butt rises
@@ -210,6 +210,16 @@ class PivotGeometryChecker:
         return PivotGeometry(psi=psi, psi_near=psi_near, stop_geom=stop, rotation_axis=axis, start_clearance=clearance,
                              reach_margin=reach, palm_gap=gap_palm, power_palm_gap=power_gap, handle_palm_tilt=tilt,
                              handle_in_palm=in_palm)
+
+    def start_clearance(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray) -> dict[str, float]:
+        """{"hand-knife": the least distance [m] of the hand's links other than the pinching pads
+        from the knife, "hand-board": of the whole hand from the board} in the pinch posture `qpos`
+        with the knife at its pose: `PivotGeometry.start_clearance`, without the pivot's sweep."""
+        self._set(qpos, knife_pos, knife_rot)
+        return {
+            "hand-knife": min(self._distance(g, k) for g in self._obstacles for k in self._knife_geoms),
+            "hand-board": min(self._distance(g, self._board) for g in self._hand),
+        }
 
     def palm_measures(self, qpos: np.ndarray, knife_pos: np.ndarray, knife_rot: np.ndarray,
                       butt: np.ndarray) -> tuple[float, float, np.ndarray]:
