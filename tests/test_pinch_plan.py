@@ -137,3 +137,26 @@ def test_the_prospect_answers_as_every_pinchs_full_bound_would(knife, mu, eta):
     expected = "" if best is None else (
         f"no pinch of the handle leaves a squeeze window (the widest even on the shortest pivot: {best[1]})")
     assert window_prospect(scene, params, settings, k_pos, k_rot) == expected
+
+
+@pytest.mark.parametrize("lowering_deg", [(0.0, 4.0), (4.0, 6.0)])
+def test_a_cradle_pinch_whose_bound_is_not_worth_planning_plans_no_attemptable_window(lowering_deg):
+    # the cradle fallback plans only crossings whose window bound is worth planning: the bound
+    # contains the window of any posture of the pinch, so a pinch it rules out, planned in full
+    # anyway, leaves no window to attempt (the chef at mu = 0.6, eta = 0.01; ℓ 20 % behind the heel)
+    from knifegrip.planning.grasp_plan import GraspPlanError, cradle_pinch, palm_rotation_for
+    from knifegrip.planning.pinch_plan import bound_worth_planning, plan_one_pinch
+
+    scene, motors, params, k_pos, k_rot, qpos = _planning_inputs("chef", mu=0.6, eta=0.01)
+    settings = PinchPlanSettings(behind_heel_fraction=0.2)
+    spec, lowering = scene.config.knife, tuple(np.radians(lowering_deg))
+    pinch = cradle_pinch(spec, k_rot, float(k_pos[2] - scene.config.board.top_z), 0.2 * spec.handle.length,
+                         palm_rotation_for(k_rot)[1], lowering)
+    assert not bound_worth_planning(scene, params, settings, k_pos, k_rot, pinch)
+    try:
+        planned = plan_one_pinch(scene, motors, params, settings, k_pos, k_rot, qpos, np.array(scene.config.arm_home),
+                                 cradle=lowering, approach=False)
+    except GraspPlanError:
+        return  # no posture passes the kinematic checks: nothing to attempt either
+    assert planned.plan.behind_heel == pytest.approx(0.2 * spec.handle.length)
+    assert not attemptable(planned.window)

@@ -28,6 +28,7 @@ The pinch decides both phases. The rule, in order:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import lru_cache
 
@@ -242,7 +243,8 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
                posture: np.ndarray = NOMINAL_FINGERS, candidates: tuple[float, ...] = BEHIND_HEEL_CANDIDATES,
                max_palm_gap: float | None = None, align_line: bool = False,
                cradle: tuple[float, float] | None = None, approach: bool = True,
-               seeds: PostureSeeds | None = None) -> GraspPlan:
+               seeds: PostureSeeds | None = None,
+               crossing_worth: Callable[[float], bool] | None = None) -> GraspPlan:
     """Search the pinch for a knife lying at (knife_pos, knife_rot); see the module docstring.
 
     The keywords choose the pinch family (defaults: the current one): ℓ's and the knife's
@@ -255,7 +257,9 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
     out (two of a plan's three posture solves; `with_approach` adds them): a candidate is then
     taken without knowing whether its approach converges. `seeds`: each ℓ position's posture solve
     starts from the nearest converged posture kept there (`PostureSeeds`) and leaves its own,
-    instead of from `arm_start` and the nominal posture.
+    instead of from `arm_start` and the nominal posture. `crossing_worth`: a crossing (its
+    fraction) it answers False for is not planned (the caller knows its squeeze window cannot be
+    attempted).
 
     Raises:
         GraspPlanError: no candidate passes, with the best candidate's failure.
@@ -276,6 +280,9 @@ def plan_grasp(scene: Scene, knife_pos: np.ndarray, knife_rot: np.ndarray, home_
         if align_line:
             palm_rot, _ = palm_rotation_for(knife_rot, line_in_palm, point_in_palm, pinch.p2 - pinch.p1)
         where = f"ℓ {1000 * behind:.0f} mm behind the heel"
+        if crossing_worth is not None and not crossing_worth(fraction):
+            failures.append(f"{where}: its squeeze window's bound is too narrow to attempt")
+            continue
         tips = fingertip_clearance(pinch, knife_rot, height)
         if tips + POSITION_TOLERANCE < MIN_BOARD_CLEARANCE:  # no posture can pass the board check: none solved
             failures.append(f"{where}: the fingertips on the contacts come within {1000 * tips:.2f} mm of the board "
@@ -405,18 +412,20 @@ def plan_grasp_in_families(scene: Scene, knife_pos: np.ndarray, knife_rot: np.nd
                            arm_start: np.ndarray, families: tuple[str, ...] = ("palm", "fingers"), *,
                            behind_heel_fraction: float | None = None, options: dict | None = None,
                            cradle: tuple[float, float] | None = None, approach: bool = True,
-                           seeds: PostureSeeds | None = None) -> GraspPlan:
+                           seeds: PostureSeeds | None = None,
+                           crossing_worth: Callable[[float], bool] | None = None) -> GraspPlan:
     """`plan_grasp` in each family of `families` in turn (`PINCH_FAMILIES`); the first that
     plans is taken. "palm" first: its pivot ends where phase 2 wraps a power grasp; "fingers"
     fits handles that "palm" cannot (random knives: 11 of 24 had no "palm" pinch). Explicit
     `plan_grasp` keywords (`options`) are one family of their own, "custom", tried alone.
-    `cradle`, `approach` and `seeds` are passed to every family's `plan_grasp`.
+    `cradle`, `approach`, `seeds` and `crossing_worth` are passed to every family's `plan_grasp`.
 
     Raises:
         GraspPlanError: no family plans, with each family's failures.
     """
     tries = {"custom": options} if options is not None else {name: PINCH_FAMILIES[name] for name in families}
-    extra = {"approach": approach, "seeds": seeds} | ({} if cradle is None else {"cradle": cradle})
+    extra = ({"approach": approach, "seeds": seeds, "crossing_worth": crossing_worth}
+             | ({} if cradle is None else {"cradle": cradle}))
     failures = []
     for name, keywords in tries.items():
         try:

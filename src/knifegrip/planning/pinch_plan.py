@@ -17,6 +17,7 @@ live simulation, so it runs, and is tested, without stepping.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -166,11 +167,12 @@ def plan_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, se
 def plan_one_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams, settings: PinchPlanSettings,
                    k_pos: np.ndarray, k_rot: np.ndarray, home_qpos: np.ndarray, arm_q: np.ndarray,
                    cradle: tuple[float, float] | None = None, approach: bool = True,
-                   seeds: PostureSeeds | None = None) -> PinchPlan:
+                   seeds: PostureSeeds | None = None,
+                   crossing_worth: Callable[[float], bool] | None = None) -> PinchPlan:
     """The pinch of the fixed families, its pivot path and squeeze window for a knife seen at
     (k_pos, k_rot): the level pinch, or with `cradle` (d_spine, d_edge) [rad] a cradle pinch;
-    `approach=False`: without the approach postures; `seeds`: the posture solves' starts
-    (`plan_grasp`).
+    `approach=False`: without the approach postures; `seeds`: the posture solves' starts;
+    `crossing_worth`: which crossings may be planned (`plan_grasp`).
 
     Raises:
         GraspPlanError: no pinch passes the planner's kinematic checks.
@@ -179,7 +181,7 @@ def plan_one_pinch(scene: Scene, motors: ActuatorMap, params: ContactForceParams
     plan = plan_grasp_in_families(
         scene, k_pos, k_rot, home_qpos, arm_q, families, behind_heel_fraction=settings.behind_heel_fraction,
         options=None if settings.plan_options is None else dict(settings.plan_options), cradle=cradle,
-        approach=approach, seeds=seeds)
+        approach=approach, seeds=seeds, crossing_worth=crossing_worth)
     # Drive the pivot a little past the first touch so the handle seats on the hand.
     psi = _planned_psi(plan, settings)
     pivot = pinch_window(scene, motors, params, settings, k_pos, k_rot, home_qpos, plan.pinch, plan.grasp, psi)
@@ -206,9 +208,10 @@ def cradle_fallback(scene: Scene, motors: ActuatorMap, params: ContactForceParam
     spare on both sides. The pairs are planned without their approach postures; those of the best
     pair are solved last, and a pair whose approach does not converge gives way to the next best.
     Each pair's posture solves start from the nearest solved pair's postures (`PostureSeeds`), a few
-    degrees away on the handle's section or in the palm's roll. A pair is not planned where the
-    window bound of its pinch at every crossing the family tries is not worth planning
-    (`bound_worth_planning`): no posture of it could leave an attemptable window."""
+    degrees away on the handle's section or in the palm's roll. A pair is planned only at the
+    crossings where its pinch's window bound is worth planning (`bound_worth_planning`): at the
+    others no posture could leave an attemptable window, so the first crossing that passes the
+    kinematic checks among the rest is taken."""
     if scene.config.knife.handle.shape == "box":
         return None
     found: list[PinchPlan] = []
@@ -216,12 +219,11 @@ def cradle_fallback(scene: Scene, motors: ActuatorMap, params: ContactForceParam
     worth = _CradleBounds(scene, params, settings, k_pos, k_rot)
     for rolled, family in _cradle_families(settings):
         for spine, edge in CRADLE_LOWERING_DEG:
-            if not worth.any_crossing(planned_crossings(rolled), (np.radians(spine), np.radians(edge))):
-                continue
+            lowering = (np.radians(spine), np.radians(edge))
             try:
                 candidate = plan_one_pinch(scene, motors, params, rolled, k_pos, k_rot, home_qpos, arm_q,
-                                           cradle=(np.radians(spine), np.radians(edge)), approach=False,
-                                           seeds=seeds)
+                                           cradle=lowering, approach=False, seeds=seeds,
+                                           crossing_worth=lambda fraction, at=lowering: worth.at(fraction, at))
             except GraspPlanError:
                 continue
             if attemptable(candidate.window):
@@ -247,17 +249,16 @@ class _CradleBounds:
         self._on_spine = palm_rotation_for(k_rot)[1]
         self._known: dict[tuple[float, float, float], bool] = {}
 
-    def any_crossing(self, fractions: tuple[float, ...], lowering: tuple[float, float]) -> bool:
-        scene, _, _, _, k_rot = self._args
-        spec = scene.config.knife
-        for fraction in fractions:
-            key = (fraction, *lowering)
-            if key not in self._known:
-                pinch = cradle_pinch(spec, k_rot, self._height, fraction * spec.handle.length, self._on_spine, lowering)
-                self._known[key] = bound_worth_planning(*self._args, pinch)
-            if self._known[key]:
-                return True
-        return False
+    def at(self, fraction: float, lowering: tuple[float, float]) -> bool:
+        """Whether the cradle pinch `lowering` (d_spine, d_edge) [rad] with ℓ `fraction` of the
+        handle behind the heel is worth planning."""
+        key = (fraction, *lowering)
+        if key not in self._known:
+            scene, _, _, _, k_rot = self._args
+            spec = scene.config.knife
+            pinch = cradle_pinch(spec, k_rot, self._height, fraction * spec.handle.length, self._on_spine, lowering)
+            self._known[key] = bound_worth_planning(*self._args, pinch)
+        return self._known[key]
 
 
 def bound_worth_planning(scene: Scene, params: ContactForceParams, settings: PinchPlanSettings, k_pos: np.ndarray,
