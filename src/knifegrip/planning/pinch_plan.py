@@ -35,8 +35,8 @@ from knifegrip.planning.pinch_design import DESIGN_BOUNDS, PinchDesign, design_p
 from knifegrip.planning.pinch_margins import MIN_WINDOW_RATIO
 from knifegrip.planning.pinch_search import PinchSearch
 from knifegrip.planning.pinch_settings import SEARCH, PinchPlanSettings
-from knifegrip.planning.pinch_window import (BOUND_SAMPLES, PivotWindow, SqueezeRefusal, attemptable, edge_margin,
-                                             fingertip_points, paper_bound, pinch_window, window_bound)
+from knifegrip.planning.pinch_window import (BOUND_SAMPLES, PinchBound, PivotWindow, SqueezeRefusal, attemptable,
+                                             edge_margin, fingertip_points, pinch_window, window_bound)
 from knifegrip.planning.pivot_path import PivotPath
 from knifegrip.world.fingertip import FingertipPoint
 from knifegrip.world.motors import ActuatorMap
@@ -266,8 +266,9 @@ def bound_worth_planning(scene: Scene, params: ContactForceParams, settings: Pin
     """Whether `pinch`'s `window_bound` is worth planning (at `BOUND_SLACK` × `MIN_WINDOW_RATIO`),
     its paper bound asked first: the bound contains the window of every posture that holds the pinch."""
     wanted = BOUND_SLACK * MIN_WINDOW_RATIO
-    lo, hi = paper_bound(scene, params, settings, k_pos, k_rot, pinch)
-    return hi >= wanted * lo and _bounded(scene, params, settings, k_pos, k_rot, pinch)[0] >= wanted
+    bound = PinchBound(scene, params, settings, k_pos, k_rot, pinch)
+    lo, hi = bound.paper()
+    return hi >= wanted * lo and _bounded(bound)[0] >= wanted
 
 
 def _cradle_families(settings: PinchPlanSettings) -> list[tuple[PinchPlanSettings, str | None]]:
@@ -307,28 +308,28 @@ def window_prospect(scene: Scene, params: ContactForceParams, settings: PinchPla
     for order, (behind, pinch, what) in enumerate(
             prospect_pinches(scene, settings, k_rot, float(k_pos[2] - scene.config.board.top_z))):
         where = f"ℓ {1000 * behind:.0f} mm behind the heel, {what}"
-        lo, hi = paper_bound(scene, params, settings, k_pos, k_rot, pinch)
+        bound = PinchBound(scene, params, settings, k_pos, k_rot, pinch)
+        lo, hi = bound.paper()
         if not hi >= wanted * lo:
-            narrow.append((hi / lo if lo < hi else 0.0, order, pinch, where))
+            narrow.append((hi / lo if lo < hi else 0.0, order, bound, where))
             continue
-        ratio, why = _bounded(scene, params, settings, k_pos, k_rot, pinch)
+        ratio, why = _bounded(bound)
         if ratio >= wanted:
             return ""
         if widest(ratio, order):
             best = (ratio, order, f"{where}: {why}")
-    for paper, order, pinch, where in sorted(narrow, key=lambda n: (-n[0], n[1])):
+    for paper, order, bound, where in sorted(narrow, key=lambda n: (-n[0], n[1])):
         if not widest(paper, order):  # its full bound is no wider than its paper bound
             break
-        ratio, why = _bounded(scene, params, settings, k_pos, k_rot, pinch)
+        ratio, why = _bounded(bound)
         if widest(ratio, order):
             best = (ratio, order, f"{where}: {why}")
     return f"no pinch of the handle leaves a squeeze window (the widest even on the shortest pivot: {best[2]})"
 
 
-def _bounded(scene: Scene, params: ContactForceParams, settings: PinchPlanSettings, k_pos: np.ndarray,
-             k_rot: np.ndarray, pinch: Pinch) -> tuple[float, str]:
-    """(F_max / F_min of `pinch`'s `window_bound`, 0 if empty; why it is not attemptable)."""
-    w = window_bound(scene, params, settings, k_pos, k_rot, pinch)
+def _bounded(bound: PinchBound) -> tuple[float, str]:
+    """(F_max / F_min of the pinch's window bound (`PinchBound.window`), 0 if empty; why it is not attemptable)."""
+    w = bound.window()
     ratio = w.f_max / w.f_min if w.feasible else 0.0
     why = w.reason if not w.feasible else (f"its window {w.f_min:.3g}-{w.f_max:.3g} N is narrower than "
                                            f"the thumb force's tracking error (a factor {MIN_WINDOW_RATIO:g})")

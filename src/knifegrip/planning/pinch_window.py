@@ -84,32 +84,46 @@ def pinch_window(scene: Scene, motors: ActuatorMap, params: ContactForceParams, 
     return PivotWindow(point_k, path, phi, sw, strength, thumb, index)
 
 
+class PinchBound:
+    """The window bound of one pinch whatever posture holds it (`window_bound`) and its paper
+    bound (`paper_bound`), on one shortest pivot (the pivot-point choice made once for both)."""
+
+    def __init__(self, scene: Scene, params: ContactForceParams, settings: PinchPlanSettings, k_pos: np.ndarray,
+                 k_rot: np.ndarray, pinch: Pinch) -> None:
+        spec = scene.config.knife
+        self._mp = mass_properties(spec)
+        self._params, self._pinch, self._margin = params, pinch, edge_margin(spec, pinch)
+        psi = PSI_RANGE[0] + np.radians(settings.psi_overshoot_deg)
+        _, self._path, _ = choose_pivot_point(
+            pivot_point_candidates(spec), k_rot, k_pos, self._mp.com, pinch.p1, pinch.p2,
+            phi=np.radians(settings.phi_deg), psi=psi, t01=settings.t01, t12=settings.t12,
+            corner_phi=np.radians(settings.corner_phi_deg))
+
+    def window(self) -> SqueezeWindow:
+        """The window of the shortest pivot any plan may have (ψ at the least of `PSI_RANGE`, plus
+        the overshoot), which meets fewer poses than a longer one, without the motors' bound, on
+        `BOUND_SAMPLES` samples a phase."""
+        p = self._pinch
+        return squeeze_window(self._params, self._path, inertia=self._mp.inertia, edge_margin=self._margin,
+                              normals=(p.n1, p.n2), samples=BOUND_SAMPLES)
+
+    def paper(self) -> tuple[float, float]:
+        """(F_lo, F_hi) [N]: `window` without its creep bound (`paper_window`), which contains it."""
+        p = self._pinch
+        return paper_window(self._params, self._path, inertia=self._mp.inertia, normals=(p.n1, p.n2),
+                            samples=BOUND_SAMPLES)
+
+
 def window_bound(scene: Scene, params: ContactForceParams, settings: PinchPlanSettings, k_pos: np.ndarray,
                  k_rot: np.ndarray, pinch: Pinch) -> SqueezeWindow:
-    """A bound on the squeeze window of `pinch` whatever posture holds it: the window of the shortest
-    pivot any plan may have (ψ at the least of `PSI_RANGE`, plus the overshoot), which meets fewer
-    poses than a longer one, without the motors' bound, on `BOUND_SAMPLES` samples a phase."""
-    spec, mp, path = _shortest_pivot(scene, settings, k_pos, k_rot, pinch)
-    return squeeze_window(params, path, inertia=mp.inertia, edge_margin=edge_margin(spec, pinch),
-                          normals=(pinch.n1, pinch.n2), samples=BOUND_SAMPLES)
+    """A bound on the squeeze window of `pinch` whatever posture holds it (`PinchBound.window`)."""
+    return PinchBound(scene, params, settings, k_pos, k_rot, pinch).window()
 
 
 def paper_bound(scene: Scene, params: ContactForceParams, settings: PinchPlanSettings, k_pos: np.ndarray,
                 k_rot: np.ndarray, pinch: Pinch) -> tuple[float, float]:
-    """(F_lo, F_hi) [N]: `window_bound` without its creep bound (`paper_window`), which contains it."""
-    _, mp, path = _shortest_pivot(scene, settings, k_pos, k_rot, pinch)
-    return paper_window(params, path, inertia=mp.inertia, normals=(pinch.n1, pinch.n2), samples=BOUND_SAMPLES)
-
-
-def _shortest_pivot(scene: Scene, settings: PinchPlanSettings, k_pos: np.ndarray, k_rot: np.ndarray, pinch: Pinch):
-    """(the knife, its mass properties, the pivot path of `window_bound`)."""
-    spec = scene.config.knife
-    mp = mass_properties(spec)
-    psi = PSI_RANGE[0] + np.radians(settings.psi_overshoot_deg)
-    _, path, _ = choose_pivot_point(
-        pivot_point_candidates(spec), k_rot, k_pos, mp.com, pinch.p1, pinch.p2, phi=np.radians(settings.phi_deg),
-        psi=psi, t01=settings.t01, t12=settings.t12, corner_phi=np.radians(settings.corner_phi_deg))
-    return spec, mp, path
+    """(F_lo, F_hi) [N]: `window_bound` without its creep bound (`PinchBound.paper`), which contains it."""
+    return PinchBound(scene, params, settings, k_pos, k_rot, pinch).paper()
 
 
 def fingertip_points(scene: Scene, placement: Placement) -> tuple[FingertipPoint, FingertipPoint]:
@@ -140,5 +154,5 @@ def edge_margin(spec: KnifeSpec, pinch: Pinch) -> float:
     return float(b - max(abs(pinch.p1[2]), abs(pinch.p2[2])))  # the contact nearer its edge
 
 
-__all__ = ["BOUND_SAMPLES", "WINDOW_SAMPLES", "PivotWindow", "SqueezeRefusal", "attemptable", "edge_margin",
+__all__ = ["BOUND_SAMPLES", "WINDOW_SAMPLES", "PinchBound", "PivotWindow", "SqueezeRefusal", "attemptable", "edge_margin",
            "fingertip_points", "paper_bound", "pinch_window", "window_bound"]
