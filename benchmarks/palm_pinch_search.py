@@ -56,10 +56,10 @@ from knifegrip.geometry import BUILTIN_KNIVES, handle_end, resolve_knife
 from knifegrip.planning.grasp_plan import (
     MIN_REACH,
     _problem,
-    level_pinch,
     palm_rotation_for,
     placement_qpos,
 )
+from knifegrip.planning.handle_pinch import level_pinch
 from knifegrip.planning.pivot_geometry import PivotGeometryChecker, _turned
 from knifegrip.planning.placement import NOMINAL_FINGERS, PLACEMENT_JOINTS, PlacementSolver
 from knifegrip.world.scene import SceneConfig, compile_scene

@@ -113,7 +113,7 @@ def test_a_box_handle_has_no_pinch_pair():
 
 
 def test_a_cradle_pinch_moves_both_contacts_down_the_section_from_the_level_pinch():
-    from knifegrip.planning.grasp_plan import cradle_pinch, level_pinch
+    from knifegrip.planning.handle_pinch import cradle_pinch, level_pinch
 
     scene = compile_scene(SceneConfig(knife=resolve_knife("chef")))
     data = scene.make_data()
@@ -146,7 +146,8 @@ def test_the_index_never_adducts_into_the_middle_finger():
 def test_no_posture_holding_a_pinch_keeps_the_hand_further_from_the_board_than_its_fingertips(edge_deg):
     # the planner skips the posture solve of a pinch whose tip spheres already reach below the
     # board clearance (`fingertip_clearance`): solved anyway, the hand is never further from it
-    from knifegrip.planning.grasp_plan import cradle_pinch, fingertip_clearance, palm_rotation_for, world_targets
+    from knifegrip.planning.grasp_plan import palm_rotation_for, world_targets
+    from knifegrip.planning.handle_pinch import cradle_pinch, fingertip_clearance
     from knifegrip.planning.pivot_geometry import PivotGeometryChecker
     from knifegrip.planning.placement import PlacementSolver
     from knifegrip.planning.grasp_plan import placement_qpos

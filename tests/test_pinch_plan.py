@@ -144,7 +144,8 @@ def test_a_cradle_pinch_whose_bound_is_not_worth_planning_plans_no_attemptable_w
     # the cradle fallback plans only crossings whose window bound is worth planning: the bound
     # contains the window of any posture of the pinch, so a pinch it rules out, planned in full
     # anyway, leaves no window to attempt (the chef at mu = 0.6, eta = 0.01; ℓ 20 % behind the heel)
-    from knifegrip.planning.grasp_plan import GraspPlanError, cradle_pinch, palm_rotation_for
+    from knifegrip.planning.grasp_plan import GraspPlanError, palm_rotation_for
+    from knifegrip.planning.handle_pinch import cradle_pinch
     from knifegrip.planning.pinch_plan import bound_worth_planning, plan_one_pinch
 
     scene, motors, params, k_pos, k_rot, qpos = _planning_inputs("chef", mu=0.6, eta=0.01)

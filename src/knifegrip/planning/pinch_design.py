@@ -24,7 +24,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from knifegrip.geometry import KnifeSpec, Pinch, pinch_at
-from knifegrip.planning.grasp_plan import LINE_IN_PALM, POINT_IN_PALM, cradle_pinch, level_pinch, palm_rotation_for
+from knifegrip.planning.grasp_plan import LINE_IN_PALM, POINT_IN_PALM, palm_rotation_for
+from knifegrip.planning.handle_pinch import cradle_pinch, level_pinch
 
 PALM_NORMAL = np.array([0.0, -1.0, 0.0])
 """The palm's normal in the palm frame (x toward the thumb, −y out of the palm, z along the fingers)."""
@@ -81,7 +82,7 @@ def active_variables(spec: KnifeSpec) -> np.ndarray:
 def design_pinch(spec: KnifeSpec, knife_rot: np.ndarray, knife_origin_height: float, design: PinchDesign,
                  thumb_on_spine: bool) -> Pinch:
     """The contacts of `design` in the knife frame (p1 the thumb's): the level pinch at the
-    crossing, its contacts lowered down the section (`grasp_plan.cradle_pinch`)."""
+    crossing, its contacts lowered down the section (`handle_pinch.cradle_pinch`)."""
     behind = design.crossing * spec.handle.length
     level = level_pinch(spec, knife_rot, knife_origin_height, behind, thumb_on_spine)
     if spec.handle.shape != "box":

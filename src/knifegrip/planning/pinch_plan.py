@@ -29,8 +29,9 @@ from knifegrip.mechanics.contact_forces import ContactForceParams
 from knifegrip.mechanics.pinch_strength import PinchStrength
 from knifegrip.mechanics.squeeze_window import SqueezeWindow, choose_squeeze
 from knifegrip.planning.grasp_plan import (BEHIND_HEEL_CANDIDATES, LINE_IN_PALM, PINCH_FAMILIES, POINT_IN_PALM,
-                                           GraspPlan, GraspPlanError, PostureSeeds, cradle_pinch, level_pinch,
-                                           palm_rotation_for, plan_grasp_in_families, with_approach)
+                                           GraspPlan, GraspPlanError, PostureSeeds, palm_rotation_for,
+                                           plan_grasp_in_families, with_approach)
+from knifegrip.planning.handle_pinch import cradle_pinch, level_pinch
 from knifegrip.planning.pinch_design import DESIGN_BOUNDS, PinchDesign, design_pinch
 from knifegrip.planning.pinch_margins import MIN_WINDOW_RATIO
 from knifegrip.planning.pinch_search import PinchSearch
@@ -45,7 +46,7 @@ from knifegrip.world.scene import Scene
 CRADLE_LOWERING_DEG: tuple[tuple[float, float], ...] = tuple(
     (spine, edge) for spine in (0.0, 4.0, 8.0) for edge in (4.0, 6.0, 8.0, 10.0))
 """(d_spine, d_edge) [deg]: how far down the handle's section the fixed families' cradle fallback
-moves the spine-side and edge-side contacts from the level pinch (`grasp_plan.cradle_pinch`)."""
+moves the spine-side and edge-side contacts from the level pinch (`handle_pinch.cradle_pinch`)."""
 CRADLE_PALM_ROLLS_DEG: tuple[float, ...] = (0.0, -10.0, 10.0)
 """Rolls of the "palm" family's palm about ℓ [deg] its cradle pinches are also planned at. Lowering
 the contacts on the handle's section turns the pinch line's normals; rolling the palm about ℓ is the
